@@ -4,8 +4,10 @@
 //! Layers: physics ([`model`]), time integration and events ([`integrate`]), phases
 //! and impacts ([`cycle`]), passive walkers ([`passive`]), measurements ([`data`]),
 //! identification ([`fit`]), effects ([`effects`]), diagnosis ([`diagnose`]),
-//! configuration ([`config`], [`requests`]), and thin boundaries ([`capi`], [`fmi2`],
+//! configuration ([`config`], [`requests`]), batches over many files and their
+//! shards ([`batch`], [`shard`]), and thin boundaries ([`capi`], [`fmi2`],
 //! [`cli`]) that only translate and validate.
+pub mod batch;
 pub mod capi;
 pub mod cli;
 pub mod config;
@@ -20,3 +22,4 @@ pub mod integrate;
 pub mod model;
 pub mod passive;
 pub mod requests;
+pub mod shard;

@@ -223,10 +223,7 @@ pub fn fit_json(rep: &FitReport, data: &Path, method: Method) -> Result<Value, S
     let mut v = serde_json::to_value(rep).map_err(|e| e.to_string())?;
     v["schema"] = json!("walkcycle.fit/1");
     v["data"] = json!({"path": data.display().to_string(), "samples": rep.samples});
-    v["method"] = json!(match method {
-        Method::LevenbergMarquardt => "lm",
-        Method::Simplex => "simplex",
-    });
+    v["method"] = json!(method.name());
     Ok(v)
 }
 

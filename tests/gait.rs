@@ -3,10 +3,11 @@
 use walkcycle::cycle::SimOptions;
 use walkcycle::fit::shoot::{ShootSetup, end_configuration};
 use walkcycle::gait::optimize::{Bounds, optimize};
-use walkcycle::gait::sweep::{self, Axis, Grid, Shard};
+use walkcycle::gait::sweep::{self, Axis, Grid};
 use walkcycle::gait::*;
 use walkcycle::model::Params;
 use walkcycle::model::walker::Layout;
+use walkcycle::shard::Shard;
 
 fn gait(v: f64, s: f64, f: f64, a_deg: f64) -> GaitParams {
     GaitParams {

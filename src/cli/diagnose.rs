@@ -1,8 +1,10 @@
 //! `walkcycle diagnose`, `walkcycle generate`, and `--add` for `walkcycle fit`.
 
 use super::args::ModelArgs;
+use super::batch::{self, BatchArgs};
 use super::fit::request;
 use super::report;
+use crate::batch::BatchKind;
 use crate::data::write_measurement_csv;
 use crate::diagnose::Diagnosis;
 use crate::effects::{ActiveEffect, file::EffectsConfig};
@@ -10,7 +12,6 @@ use crate::fit::Anchor;
 use crate::fit::synthetic::Synthesis;
 use crate::requests::run_diagnosis;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -18,13 +19,18 @@ use std::path::PathBuf;
 #[command(after_help = "Examples:\n  \
     walkcycle diagnose --data data/thesis/trial02.csv\n  \
     walkcycle generate --effect knee_viscosity=0.8 --seed 3 --out hidden.csv\n  \
-    walkcycle diagnose --data hidden.csv --json --report report/")]
+    walkcycle diagnose --data hidden.csv --json --report report/\n  \
+    walkcycle diagnose --data 'cohort/*.csv' --out-dir diagnoses/               # batch, in parallel\n  \
+    walkcycle diagnose --data 'cohort/*.csv' --out-dir diagnoses/ --shard 2/8   # one of 8 machines")]
 pub struct DiagnoseArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Joint-angle CSV to diagnose.
-    #[arg(long, value_name = "FILE")]
-    pub data: PathBuf,
+    /// Joint-angle CSV to diagnose. Several files or quoted glob patterns run as a
+    /// batch (see --out-dir).
+    #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
+    pub data: Vec<String>,
+    #[command(flatten)]
+    pub batch: BatchArgs,
     /// Known added point masses, as for `walkcycle fit`.
     #[arg(long = "added-mass", value_name = "SPEC")]
     pub added_mass: Vec<String>,
@@ -40,22 +46,21 @@ pub struct DiagnoseArgs {
     pub report: Option<PathBuf>,
 }
 
-fn progress_bar(n: usize) -> ProgressBar {
-    let pb = ProgressBar::new(n as u64);
-    pb.set_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} candidates")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    pb.set_message("fitting");
-    pb
-}
-
-pub fn run_diagnose(a: &DiagnoseArgs) -> Result<(), String> {
-    let mut req = request(&a.model, &a.data, &[], false, &a.added_mass)?;
+pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
+    let batch = a.batch.wanted(&a.data);
+    let data = if batch {
+        PathBuf::new()
+    } else {
+        PathBuf::from(&a.data[0])
+    };
+    let mut req = request(&a.model, &data, &[], false, &a.added_mass)?;
     req.anchor_toe_off = a.anchor_toe_off;
+    if batch {
+        batch::single_file_only("--report", a.report.is_some())?;
+        return batch::run(BatchKind::Diagnose, &req, &a.data, &a.batch, a.json);
+    }
     let n = req.model.effects().candidates().len();
-    // indicatif draws nothing when stderr is not a terminal.
-    let pb = progress_bar(n);
+    let pb = super::progress::bar(n, "candidates");
     let (base, d) = run_diagnosis(&req, &|| pb.inc(1))?;
     pb.finish_and_clear();
     if let Some(dir) = &a.report {
@@ -72,7 +77,7 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<(), String> {
             println!("report: {}", dir.join("index.html").display());
         }
     }
-    Ok(())
+    Ok(0)
 }
 
 pub fn diagnosis_text(d: &Diagnosis) -> String {

@@ -1,6 +1,8 @@
 //! `walkcycle fit` and `walkcycle shoot`.
 
 use super::args::{ModelArgs, triple};
+use super::batch::{self, BatchArgs};
+use crate::batch::BatchKind;
 use crate::data::read_measurement_csv;
 use crate::fit::shoot::{ShootSetup, shoot};
 use crate::fit::{FitReport, Method, Problem, Target};
@@ -15,13 +17,18 @@ use std::path::PathBuf;
 #[command(after_help = "Examples:\n  \
     walkcycle fit --data data/thesis/trial02.csv                      # toe-off state only\n  \
     walkcycle fit --data data/thesis/trial02.csv --free b1,b2,b3 --json\n  \
-    walkcycle fit --data data/thesis/trial05.csv --added-mass shank:1lb@ankle --free M3_frac")]
+    walkcycle fit --data data/thesis/trial05.csv --added-mass shank:1lb@ankle --free M3_frac\n  \
+    walkcycle fit --data 'cohort/*.csv' --free b3 --out-dir fits/              # batch, in parallel\n  \
+    walkcycle fit --data 'cohort/*.csv' --out-dir fits/ --shard 0/4            # one of 4 machines")]
 pub struct FitArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Joint-angle CSV: time_s and theta/sigma/phi in _deg or _rad.
-    #[arg(long, value_name = "FILE")]
-    pub data: PathBuf,
+    /// Joint-angle CSV: time_s and theta/sigma/phi in _deg or _rad. Several files or
+    /// quoted glob patterns run as a batch (see --out-dir).
+    #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
+    pub data: Vec<String>,
+    #[command(flatten)]
+    pub batch: BatchArgs,
     /// Model parameters to fit besides the toe-off state, comma-separated (e.g. b3,M3_frac).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub free: Vec<String>,
@@ -66,16 +73,20 @@ pub fn request(
     Ok(r)
 }
 
-pub fn run_fit(a: &FitArgs) -> Result<(), String> {
-    let mut req = request(
-        &a.model,
-        &a.data,
-        &a.free,
-        a.fix_initial_state,
-        &a.added_mass,
-    )?;
+pub fn run_fit(a: &FitArgs) -> Result<i32, String> {
+    let data = if a.batch.wanted(&a.data) {
+        PathBuf::new()
+    } else {
+        PathBuf::from(&a.data[0])
+    };
+    let mut req = request(&a.model, &data, &a.free, a.fix_initial_state, &a.added_mass)?;
     req.method = Method::parse(&a.method).map_err(|e| format!("--method: {e}"))?;
     req.add = a.add.clone();
+    if a.batch.wanted(&a.data) {
+        batch::single_file_only("--out", a.out.is_some())?;
+        batch::single_file_only("--report", a.report.is_some())?;
+        return batch::run(BatchKind::Fit, &req, &a.data, &a.batch, a.json);
+    }
     let out = run_fit_request(&req)?;
     if let Some(dir) = &a.report {
         let (bp, br) = out
@@ -94,7 +105,7 @@ pub fn run_fit(a: &FitArgs) -> Result<(), String> {
             "{}",
             serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
         );
-        return Ok(());
+        return Ok(0);
     }
     if let Some((_, before)) = &out.baseline {
         let (b, x) = (&before.rms_deg_by_channel, &out.report.rms_deg_by_channel);
@@ -110,7 +121,7 @@ pub fn run_fit(a: &FitArgs) -> Result<(), String> {
         println!("  ΔBIC {:.1}\n", out.report.bic - before.bic);
     }
     print!("{}", fit_text(&out.problem, &out.report));
-    Ok(())
+    Ok(0)
 }
 
 pub fn residual_csv(rep: &FitReport) -> String {

@@ -1,14 +1,14 @@
-//! `walkcycle gait`, `sweep`, `merge` and `optimize`: walks from gait
-//! parameters, grids of them, shards, and the optimum walk.
+//! `walkcycle gait`, `sweep` and `optimize`: walks from gait parameters, grids of
+//! them (optionally one shard), and the optimum walk.
 
 use crate::gait::optimize::{Bounds, optimize};
 use crate::gait::svg::{MapKind, write_map};
-use crate::gait::sweep::{self, Axis, Grid, Shard, SweepTable};
+use crate::gait::sweep::{self, Axis, Grid, SweepTable};
 use crate::gait::{GaitParams, WalkOutcome, WalkSettings, construct_walk};
 use crate::model::Params;
+use crate::shard::Shard;
 use clap::Args;
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 fn settings(params: &[String]) -> Result<WalkSettings, String> {
@@ -178,20 +178,6 @@ pub fn parse_grid(v: &str, s: &str, f: &str, a_deg: &str) -> Result<Grid, String
     })
 }
 
-fn write_outputs(
-    t: &SweepTable,
-    csv: Option<&PathBuf>,
-    json: Option<&PathBuf>,
-) -> Result<(), String> {
-    if let Some(p) = csv {
-        std::fs::write(p, sweep::to_csv(t)).map_err(|e| format!("{}: {e}", p.display()))?;
-    }
-    if let Some(p) = json {
-        std::fs::write(p, sweep::to_json(t)).map_err(|e| format!("{}: {e}", p.display()))?;
-    }
-    Ok(())
-}
-
 fn summary(t: &SweepTable, secs: f64) -> String {
     let n = t.rows.len();
     let ok = t.rows.iter().filter(|r| r.outcome.feasible()).count();
@@ -242,23 +228,17 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), String> {
         Some(x) => Shard::parse(x)?,
         None => Shard::ALL,
     };
-    let n = shard.indices(&grid).len() as u64;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(n);
-        if let Ok(st) = indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} walks [{elapsed_precise} < {eta_precise}]",
-        ) {
-            b.set_style(st);
-        }
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = super::progress::bar(shard.indices(grid.len()).len(), "walks");
     let t0 = std::time::Instant::now();
     let table = sweep::run_sweep(&grid, shard, &s, &|| bar.inc(1));
     let secs = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    write_outputs(&table, a.out_csv.as_ref(), a.out_json.as_ref())?;
+    super::merge::write_tables(
+        a.out_csv.as_ref(),
+        &sweep::to_csv(&table),
+        a.out_json.as_ref(),
+        &sweep::to_json(&table),
+    )?;
     if let Some(dir) = &a.map_dir {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         write_map(
@@ -273,34 +253,6 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), String> {
         )?;
     }
     print!("{}", summary(&table, secs));
-    Ok(())
-}
-
-#[derive(Args, Debug)]
-pub struct MergeArgs {
-    /// Shard tables written by `walkcycle sweep --shard I/N --out-json`.
-    #[arg(required = true, value_name = "FILES")]
-    pub files: Vec<PathBuf>,
-    /// Write the merged JSON table.
-    #[arg(long = "out-json", alias = "out", value_name = "FILE")]
-    pub out_json: Option<PathBuf>,
-    /// Write the merged CSV table.
-    #[arg(long = "out-csv", value_name = "FILE")]
-    pub out_csv: Option<PathBuf>,
-}
-
-pub fn run_merge(a: &MergeArgs) -> Result<(), String> {
-    let mut tables = Vec::new();
-    for f in &a.files {
-        let s = std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()))?;
-        tables.push(sweep::from_json(&s).map_err(|e| format!("{}: {e}", f.display()))?);
-    }
-    let t = sweep::merge(&tables)?;
-    if a.out_json.is_none() && a.out_csv.is_none() {
-        return Err("give --out (JSON) and/or --out-csv".into());
-    }
-    write_outputs(&t, a.out_csv.as_ref(), a.out_json.as_ref())?;
-    println!("merged {} tables: {} walks", tables.len(), t.rows.len());
     Ok(())
 }
 

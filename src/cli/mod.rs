@@ -2,11 +2,14 @@
 //! prints results. No physics here.
 
 mod args;
+mod batch;
 mod demo;
 mod diagnose;
 mod fit;
 mod gait;
 mod limit_cycle;
+mod merge;
+mod progress;
 mod report;
 mod simulate;
 
@@ -50,13 +53,14 @@ enum Command {
     Gait(gait::GaitArgs),
     /// Walks over a grid of gait parameters, in parallel, optionally one shard.
     Sweep(gait::SweepArgs),
-    /// Combine shard tables of `sweep` into the table of the whole grid.
-    Merge(gait::MergeArgs),
+    /// Combine the shard tables of a `sweep`, `fit` or `diagnose` batch into the whole table.
+    Merge(merge::MergeArgs),
     /// The walk of least cost of transport at a speed (Nelder–Mead).
     Optimize(gait::OptimizeArgs),
 }
 
-/// Run the CLI; returns the process exit code (2 on any error).
+/// Run the CLI; returns the process exit code: 0, 1 when files of a batch failed,
+/// 2 on any error.
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -66,25 +70,27 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    let done = |r: Result<(), String>| r.map(|()| 0);
+    // Fit and diagnose batches end with 1 when some files failed (their rows say why).
     let result = match cli.command {
-        Command::Simulate(a) => simulate::run(&a),
         Command::Fit(a) => fit::run_fit(&a),
-        Command::Demo(a) => demo::run(&a),
         Command::Diagnose(a) => diagnose::run_diagnose(&a),
-        Command::Generate(a) => diagnose::run_generate(&a),
-        Command::Shoot(a) => fit::run_shoot(&a),
-        Command::LimitCycle(a) => limit_cycle::run(&a),
-        Command::Gait(a) => gait::run_gait(&a),
-        Command::Sweep(a) => gait::run_sweep(&a),
-        Command::Merge(a) => gait::run_merge(&a),
-        Command::Optimize(a) => gait::run_optimize(&a),
+        Command::Simulate(a) => done(simulate::run(&a)),
+        Command::Demo(a) => done(demo::run(&a)),
+        Command::Generate(a) => done(diagnose::run_generate(&a)),
+        Command::Shoot(a) => done(fit::run_shoot(&a)),
+        Command::LimitCycle(a) => done(limit_cycle::run(&a)),
+        Command::Gait(a) => done(gait::run_gait(&a)),
+        Command::Sweep(a) => done(gait::run_sweep(&a)),
+        Command::Merge(a) => done(merge::run(&a)),
+        Command::Optimize(a) => done(gait::run_optimize(&a)),
         Command::Params => {
             print!("{}", args::param_table_text());
-            Ok(())
+            Ok(0)
         }
     };
     match result {
-        Ok(()) => 0,
+        Ok(code) => code,
         Err(msg) => {
             eprintln!("walkcycle: error: {msg}");
             2

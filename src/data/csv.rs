@@ -325,3 +325,9 @@ pub fn write_measurement_csv(m: &Measurement) -> String {
     }
     out
 }
+
+/// A CSV field in double quotes, inner quotes doubled (RFC 4180), for free text such
+/// as file names and error messages in output tables.
+pub fn csv_quote(s: &str) -> String {
+    format!("\"{}\"", s.replace('"', "\"\""))
+}

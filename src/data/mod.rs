@@ -19,7 +19,8 @@ mod error;
 mod trials;
 
 pub use csv::{
-    MIN_DATA_ROWS, Measurement, parse_measurement_csv, read_measurement_csv, write_measurement_csv,
+    MIN_DATA_ROWS, Measurement, csv_quote, parse_measurement_csv, read_measurement_csv,
+    write_measurement_csv,
 };
 pub use error::DataError;
 pub use trials::{AddedMassSegment, THESIS_TRIALS, TrialInfo, parse_trials_toml, read_trials_toml};

@@ -36,6 +36,14 @@ impl Method {
             )),
         }
     }
+
+    /// The name [`parse`](Self::parse) reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::LevenbergMarquardt => "lm",
+            Self::Simplex => "simplex",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -176,7 +184,7 @@ pub fn report_name(problem: &Problem, i: usize) -> String {
     }
 }
 
-fn rms(v: &[f64]) -> f64 {
+pub(crate) fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
 }
 

@@ -2,8 +2,9 @@
 //! fraction and toe-off angle on the cost of transport, infeasible points penalised,
 //! started from the best point of a coarse grid; and how flat the optimum is.
 
-use super::sweep::{Axis, Grid, Shard, run_sweep};
+use super::sweep::{Axis, Grid, run_sweep};
 use super::{GaitParams, WalkOutcome, WalkSettings, construct_walk};
+use crate::shard::Shard;
 use serde::Serialize;
 
 /// Cost of an infeasible or out-of-bounds point (the cost of transport of any walk of

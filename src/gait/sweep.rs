@@ -6,6 +6,8 @@
 //! merging the shards' JSON tables reproduces the unsharded table byte for byte.
 
 use super::{GaitParams, Infeasible, WalkOutcome, WalkSettings, construct_walk};
+use crate::data::csv_quote;
+use crate::shard::{Shard, merge_rows};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -114,40 +116,6 @@ impl Grid {
     }
 }
 
-/// Shard `index` of `count`: grid indices i with i mod count = index.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    pub index: usize,
-    pub count: usize,
-}
-
-impl Shard {
-    pub const ALL: Shard = Shard { index: 0, count: 1 };
-
-    /// `I/N` with 0 <= I < N.
-    pub fn parse(s: &str) -> Result<Self, String> {
-        let (i, n) = s
-            .split_once('/')
-            .ok_or_else(|| format!("--shard '{s}': expected I/N, e.g. 0/4"))?;
-        let i: usize = i
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard '{s}': I must be an integer"))?;
-        let n: usize = n
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard '{s}': N must be an integer"))?;
-        if n == 0 || i >= n {
-            return Err(format!("--shard '{s}': need 0 <= I < N"));
-        }
-        Ok(Self { index: i, count: n })
-    }
-
-    pub fn indices(&self, grid: &Grid) -> Vec<usize> {
-        (self.index..grid.len()).step_by(self.count).collect()
-    }
-}
-
 /// One row of a sweep table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepRow {
@@ -176,7 +144,7 @@ pub fn run_sweep(
     progress: &(dyn Fn() + Sync),
 ) -> SweepTable {
     use rayon::prelude::*;
-    let idx = shard.indices(grid);
+    let idx = shard.indices(grid.len());
     let rows: Vec<SweepRow> = idx
         .par_iter()
         .map(|&i| {
@@ -188,7 +156,7 @@ pub fn run_sweep(
     SweepTable {
         schema: SCHEMA.into(),
         grid: *grid,
-        shard: (shard != Shard::ALL).then_some(shard),
+        shard: shard.recorded(),
         rows,
     }
 }
@@ -205,23 +173,7 @@ pub fn merge(tables: &[SweepTable]) -> Result<SweepTable, String> {
         }
         rows.extend(t.rows.iter().cloned());
     }
-    rows.sort_by_key(|r| r.index);
-    for (k, r) in rows.iter().enumerate() {
-        if r.index != k {
-            return Err(if r.index < k {
-                format!("grid index {} occurs more than once", r.index)
-            } else {
-                format!("grid index {k} is missing (a shard was not given?)")
-            });
-        }
-    }
-    if rows.len() != grid.len() {
-        return Err(format!(
-            "{} rows for a grid of {} points: a shard is missing",
-            rows.len(),
-            grid.len()
-        ));
-    }
+    let rows = merge_rows(rows, grid.len(), |r| r.index, "grid index")?;
     Ok(SweepTable {
         schema: SCHEMA.into(),
         grid,
@@ -250,10 +202,6 @@ swing_time_s,knee_lock_t_s,heel_strike_t_s,toe_off_t_s,double_support_s,simulate
 knee_lock_loss_j,heel_strike_loss_j,layout_change_j,viscous_loss_j,muscle_work_j,energy_lost_j,\
 energy_lost_per_m_j,cost_of_transport,stability_index,sensitivity_s,cycle_closure_rad,\
 books_residual_j,message";
-
-fn csv_quote(s: &str) -> String {
-    format!("\"{}\"", s.replace('"', "\"\""))
-}
 
 /// The table as CSV (one row per grid point; empty metric fields when infeasible).
 pub fn to_csv(t: &SweepTable) -> String {

@@ -1,0 +1,112 @@
+//! The files of a batch: literal paths and glob patterns, expanded into one
+//! deterministic list, and the names of the per-file results.
+
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+
+fn is_pattern(s: &str) -> bool {
+    s.contains(['*', '?', '['])
+}
+
+/// Expand `specs` in order: a glob pattern (`*`, `?`, `[...]`) becomes its matches in
+/// sorted order and must match at least one file; a literal path is kept as given,
+/// even when it does not exist (the batch reports it in its row). A file named twice
+/// is kept once, where it first occurs, so every machine that expands the same
+/// arguments gets the same list — the list that `--shard` splits.
+pub fn expand_inputs(specs: &[String]) -> Result<Vec<PathBuf>, String> {
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    for spec in specs {
+        let mut found = Vec::new();
+        if is_pattern(spec) {
+            let paths =
+                glob::glob(spec).map_err(|e| format!("--data '{spec}': bad pattern: {e}"))?;
+            for p in paths {
+                found.push(p.map_err(|e| format!("--data '{spec}': {e}"))?);
+            }
+            if found.is_empty() {
+                return Err(format!("--data '{spec}': the pattern matches no file"));
+            }
+            found.sort();
+        } else {
+            found.push(PathBuf::from(spec));
+        }
+        for p in found {
+            if seen.insert(p.clone()) {
+                out.push(p);
+            }
+        }
+    }
+    if out.is_empty() {
+        return Err("--data: no data file given".into());
+    }
+    Ok(out)
+}
+
+/// Whether `specs` ask for a batch rather than one file.
+pub fn is_batch(specs: &[String]) -> bool {
+    specs.len() > 1 || specs.iter().any(|s| is_pattern(s))
+}
+
+/// The per-file result names, `<stem>.<suffix>`; stems that occur more than once in
+/// the list get `-<index>` so no result overwrites another. Computed from the whole
+/// list, so every shard names the same file the same way.
+pub fn result_names(files: &[PathBuf], suffix: &str) -> Vec<String> {
+    let stem = |p: &Path| {
+        p.file_stem()
+            .map_or("data".to_string(), |s| s.to_string_lossy().into_owned())
+    };
+    let mut counts = BTreeMap::<String, usize>::new();
+    for f in files {
+        *counts.entry(stem(f)).or_default() += 1;
+    }
+    files
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let s = stem(f);
+            if counts[&s] > 1 {
+                format!("{s}-{i}.{suffix}")
+            } else {
+                format!("{s}.{suffix}")
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn literal_paths_are_kept_in_order_and_once() {
+        let specs: Vec<String> = ["b.csv", "a.csv", "b.csv", "missing.csv"]
+            .map(String::from)
+            .to_vec();
+        let f = expand_inputs(&specs).unwrap();
+        assert_eq!(
+            f,
+            ["b.csv", "a.csv", "missing.csv"]
+                .map(PathBuf::from)
+                .to_vec()
+        );
+        assert!(is_batch(&specs));
+        assert!(!is_batch(&["a.csv".to_string()]));
+        assert!(is_batch(&["dir/*.csv".to_string()]));
+    }
+
+    #[test]
+    fn a_pattern_without_matches_is_an_error_naming_it() {
+        let e = expand_inputs(&["no-such-dir-xyz/*.csv".to_string()]).unwrap_err();
+        assert!(e.contains("no-such-dir-xyz/*.csv") && e.contains("matches no file"));
+    }
+
+    #[test]
+    fn equal_stems_get_their_index() {
+        let files = ["x/trial.csv", "y/trial.csv", "z/other.csv"].map(PathBuf::from);
+        assert_eq!(
+            result_names(&files, "fit.json"),
+            ["trial-0.fit.json", "trial-1.fit.json", "other.fit.json"]
+        );
+    }
+}

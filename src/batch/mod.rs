@@ -1,0 +1,264 @@
+//! Fits and diagnoses of many data files: one request applied to every file, the
+//! files in parallel (rayon), one summary row per file, a failing file reported in its
+//! row without stopping the others, and shards that merge into the unsharded table.
+
+mod inputs;
+mod table;
+
+pub use inputs::{expand_inputs, is_batch, result_names};
+pub use table::{BatchTable, SCHEMA, from_json, merge, to_csv, to_json};
+
+use crate::fit::{Estimate, FitReport};
+use crate::requests::{FitRequest, fit_document, run_diagnosis, run_fit};
+use crate::shard::Shard;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+/// What a batch does with each file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BatchKind {
+    /// `walkcycle fit`: the request's fit (with `add`: baseline, then the effects).
+    Fit,
+    /// `walkcycle diagnose`: the baseline against every candidate effect.
+    Diagnose,
+}
+
+impl BatchKind {
+    /// The per-file result's file-name suffix (the document `--json` prints for one file).
+    pub fn result_suffix(self) -> &'static str {
+        match self {
+            BatchKind::Fit => "fit.json",
+            BatchKind::Diagnose => "diagnosis.json",
+        }
+    }
+}
+
+/// A fitted value in a summary row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FittedValue {
+    pub value: f64,
+    /// None when the data cannot determine it.
+    pub stderr: Option<f64>,
+    pub unit: String,
+}
+
+/// One file's summary. For `fit`: `verdict` is `converged` or `not_converged`; RMS
+/// before is, with `add`, the fit without the effects; else, with free model
+/// parameters, the fit of the toe-off state with them at their nominal values; else
+/// the starting point (nominal parameters, the first sample's state and slope). For `diagnose`: `verdict` is the
+/// diagnosis status, `effect` the missing effect it names, RMS before the baseline's,
+/// after the named effect's (the baseline's when none is named). `fitted` holds the
+/// values of the fit the row stands for. A failed file has `status` `error`, the
+/// reason in `error` and no values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatchRow {
+    pub index: usize,
+    pub file: String,
+    pub status: String,
+    pub verdict: Option<String>,
+    pub effect: Option<String>,
+    pub rms_before_deg: Option<f64>,
+    pub rms_after_deg: Option<f64>,
+    pub delta_bic: Option<f64>,
+    pub fitted: BTreeMap<String, FittedValue>,
+    /// The per-file result's name (in the output directory).
+    pub result: Option<String>,
+    pub error: Option<String>,
+}
+
+impl BatchRow {
+    pub fn failed(&self) -> bool {
+        self.error.is_some()
+    }
+}
+
+/// What one file produced: the summary's values and the per-file document.
+struct FileOutcome {
+    verdict: String,
+    effect: Option<String>,
+    rms_before_deg: f64,
+    rms_after_deg: f64,
+    delta_bic: Option<f64>,
+    fitted: BTreeMap<String, FittedValue>,
+    document: Value,
+}
+
+fn fitted_values(r: &FitReport) -> BTreeMap<String, FittedValue> {
+    let value = |e: &Estimate| FittedValue {
+        value: e.value,
+        stderr: e.stderr,
+        unit: e.unit.to_string(),
+    };
+    r.initial_state
+        .iter()
+        .chain(&r.params)
+        .map(|(k, e)| (k.clone(), value(e)))
+        .collect()
+}
+
+fn fit_file(req: &FitRequest) -> Result<FileOutcome, String> {
+    let out = run_fit(req)?;
+    let document = fit_document(req, &out)?;
+    let (before, delta_bic) = match &out.baseline {
+        Some((_, b)) => (b.rms_deg, Some(out.report.bic - b.bic)),
+        None if !req.free.is_empty() && !req.fix_initial_state => {
+            let mut nominal = req.clone();
+            nominal.free.clear();
+            (run_fit(&nominal)?.report.rms_deg, None)
+        }
+        // The start holds the nominal parameters and the first sample's state.
+        None => {
+            let r = out.problem.residuals(&out.problem.start())?;
+            (crate::fit::rms(&r), None)
+        }
+    };
+    Ok(FileOutcome {
+        verdict: if out.report.converged {
+            "converged"
+        } else {
+            "not_converged"
+        }
+        .into(),
+        effect: (!req.add.is_empty()).then(|| req.add.join("+")),
+        rms_before_deg: before,
+        rms_after_deg: out.report.rms_deg,
+        delta_bic,
+        fitted: fitted_values(&out.report),
+        document,
+    })
+}
+
+fn diagnose_file(req: &FitRequest) -> Result<FileOutcome, String> {
+    let (_, d) = run_diagnosis(req, &|| {})?;
+    let named = d
+        .verdict
+        .effect
+        .as_ref()
+        .and_then(|e| d.candidates.iter().position(|c| &c.effect == e));
+    let (after, delta_bic, report) = match named {
+        Some(i) => (
+            d.candidates[i].rms_deg,
+            Some(d.candidates[i].delta_bic),
+            &d.candidate_fits[i].1,
+        ),
+        None => (d.baseline.rms_deg, None, &d.baseline_fit),
+    };
+    Ok(FileOutcome {
+        verdict: d.verdict.status.to_string(),
+        effect: d.verdict.effect.clone(),
+        rms_before_deg: d.baseline.rms_deg,
+        rms_after_deg: after,
+        delta_bic,
+        fitted: fitted_values(report),
+        document: serde_json::to_value(&d).map_err(|e| e.to_string())?,
+    })
+}
+
+/// Run one file; a panic is caught and reported like any other failure so that one
+/// bad file cannot end the batch.
+fn run_file(kind: BatchKind, template: &FitRequest, path: &Path) -> Result<FileOutcome, String> {
+    let mut req = template.clone();
+    req.data = path.to_path_buf();
+    catch_unwind(AssertUnwindSafe(|| match kind {
+        BatchKind::Fit => fit_file(&req),
+        BatchKind::Diagnose => diagnose_file(&req),
+    }))
+    .unwrap_or_else(|p| {
+        let what = p
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        Err(format!("internal error (please report): {what}"))
+    })
+}
+
+/// The request's settings as recorded in the table: readable options, and a digest of
+/// the whole request (model, parameters, tolerances) so that `merge` refuses shards
+/// run with different settings.
+pub fn settings_record(template: &FitRequest) -> Value {
+    let mut r = template.clone();
+    r.data = PathBuf::new();
+    // FNV-1a over the request's Debug text: f64s print exactly, maps are ordered.
+    let digest = format!("{r:?}")
+        .bytes()
+        .fold(0xcbf29ce484222325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x100000001b3)
+        });
+    json!({
+        "free": template.free,
+        "method": template.method.name(),
+        "added_mass": template.added_mass,
+        "add": template.add,
+        "fix_initial_state": template.fix_initial_state,
+        "anchor_toe_off": template.anchor_toe_off,
+        "digest": format!("{digest:016x}"),
+    })
+}
+
+/// Run the shard's files in parallel. `write_result(name, document)` stores a file's
+/// document (the one `--json` prints for a single file); when it fails, that file's
+/// row reports it. `progress` is called once per file.
+pub fn run_batch(
+    kind: BatchKind,
+    template: &FitRequest,
+    files: &[PathBuf],
+    shard: Shard,
+    write_result: &(dyn Fn(&str, &Value) -> Result<(), String> + Sync),
+    progress: &(dyn Fn() + Sync),
+) -> BatchTable {
+    use rayon::prelude::*;
+    let names = result_names(files, kind.result_suffix());
+    let rows = shard
+        .indices(files.len())
+        .par_iter()
+        .map(|&i| {
+            let file = files[i].display().to_string();
+            let outcome = run_file(kind, template, &files[i]).and_then(|o| {
+                write_result(&names[i], &o.document)?;
+                Ok(o)
+            });
+            progress();
+            match outcome {
+                Ok(o) => BatchRow {
+                    index: i,
+                    file,
+                    status: "ok".into(),
+                    verdict: Some(o.verdict),
+                    effect: o.effect,
+                    rms_before_deg: Some(o.rms_before_deg),
+                    rms_after_deg: Some(o.rms_after_deg),
+                    delta_bic: o.delta_bic,
+                    fitted: o.fitted,
+                    result: Some(names[i].clone()),
+                    error: None,
+                },
+                Err(e) => BatchRow {
+                    index: i,
+                    file,
+                    status: "error".into(),
+                    verdict: None,
+                    effect: None,
+                    rms_before_deg: None,
+                    rms_after_deg: None,
+                    delta_bic: None,
+                    fitted: BTreeMap::new(),
+                    result: None,
+                    error: Some(e),
+                },
+            }
+        })
+        .collect();
+    BatchTable {
+        schema: SCHEMA.into(),
+        kind,
+        settings: settings_record(template),
+        files: files.iter().map(|f| f.display().to_string()).collect(),
+        shard: shard.recorded(),
+        rows,
+    }
+}

@@ -1,0 +1,144 @@
+//! `walkcycle fit` and `walkcycle diagnose` over many files: flags, output files, the
+//! printed summary.
+
+use crate::batch::{self, BatchKind, BatchTable};
+use crate::requests::FitRequest;
+use crate::shard::Shard;
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Flags of a batch (more than one `--data` file, a glob, `--shard` or `--out-dir`).
+#[derive(Args, Debug, Clone, Default)]
+pub struct BatchArgs {
+    /// Batch: write per-file results (`<stem>.fit.json` / `<stem>.diagnosis.json`) and
+    /// the summary (`summary.csv`, `summary.json`) into DIR.
+    #[arg(long = "out-dir", value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Batch: run only shard I of N (files i with i mod N = I of the expanded list);
+    /// the summary is `summary.shard-I-of-N.{csv,json}`, for `walkcycle merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+}
+
+impl BatchArgs {
+    /// Whether the command runs as a batch.
+    pub fn wanted(&self, data: &[String]) -> bool {
+        batch::is_batch(data) || self.out_dir.is_some() || self.shard.is_some()
+    }
+}
+
+/// The summary's CSV and JSON paths in `dir`.
+fn summary_paths(dir: &Path, shard: Shard) -> (PathBuf, PathBuf) {
+    let stem = if shard == Shard::ALL {
+        "summary".to_string()
+    } else {
+        format!("summary.shard-{}-of-{}", shard.index, shard.count)
+    };
+    (
+        dir.join(format!("{stem}.csv")),
+        dir.join(format!("{stem}.json")),
+    )
+}
+
+fn write(path: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Run the batch and write its outputs; returns the exit code: 0, or 1 when some
+/// files failed (their rows say why).
+pub fn run(
+    kind: BatchKind,
+    template: &FitRequest,
+    data: &[String],
+    a: &BatchArgs,
+    json: bool,
+) -> Result<i32, String> {
+    let dir = a.out_dir.as_ref().ok_or(
+        "a batch writes per-file results and a summary: give --out-dir DIR \
+         (the directory is created if needed)",
+    )?;
+    let shard = a.shard.as_deref().map_or(Ok(Shard::ALL), Shard::parse)?;
+    let files = batch::expand_inputs(data)?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out-dir {}: {e}", dir.display()))?;
+    let bar = super::progress::bar(shard.indices(files.len()).len(), "files");
+    let t0 = std::time::Instant::now();
+    let table = batch::run_batch(
+        kind,
+        template,
+        &files,
+        shard,
+        &|name, doc| {
+            let text = serde_json::to_string_pretty(doc).map_err(|e| e.to_string())?;
+            write(&dir.join(name), &(text + "\n"))
+        },
+        &|| bar.inc(1),
+    );
+    let secs = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let (csv, js) = summary_paths(dir, shard);
+    write(&csv, &batch::to_csv(&table))?;
+    write(&js, &batch::to_json(&table))?;
+    if json {
+        print!("{}", batch::to_json(&table));
+    } else {
+        print!("{}", summary_text(&table));
+        println!(
+            "{} files ({} failed) in {secs:.2} s; summary {} and {}; per-file results in {}",
+            table.rows.len(),
+            table.failures(),
+            csv.display(),
+            js.display(),
+            dir.display()
+        );
+    }
+    Ok(i32::from(table.failures() > 0))
+}
+
+/// One line per file: status or verdict, RMS before → after, the effect.
+pub fn summary_text(t: &BatchTable) -> String {
+    let width = t
+        .rows
+        .iter()
+        .map(|r| r.file.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    let mut o = format!(
+        "{:<width$}  {:<18} {:>21}  effect\n",
+        "file", "verdict", "RMS before -> after"
+    );
+    for r in &t.rows {
+        match (&r.error, r.rms_before_deg, r.rms_after_deg) {
+            (Some(e), _, _) => {
+                let _ = writeln!(o, "{:<width$}  error: {e}", r.file);
+            }
+            (None, Some(b), Some(x)) => {
+                let _ = writeln!(
+                    o,
+                    "{:<width$}  {:<18} {:>9.3} -> {:>6.3} deg  {}",
+                    r.file,
+                    r.verdict.as_deref().unwrap_or(""),
+                    b,
+                    x,
+                    r.effect.as_deref().unwrap_or("-")
+                );
+            }
+            _ => {
+                let _ = writeln!(o, "{:<width$}  {}", r.file, r.status);
+            }
+        }
+    }
+    o
+}
+
+/// Refuse a single-file output flag in a batch.
+pub fn single_file_only(flag: &str, given: bool) -> Result<(), String> {
+    if given {
+        Err(format!(
+            "{flag} takes one data file; a batch writes each file's JSON result into --out-dir"
+        ))
+    } else {
+        Ok(())
+    }
+}
