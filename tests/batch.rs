@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use walkcycle::batch::{self, BatchKind, BatchTable};
+use walkcycle::batch::{self, BatchFile, BatchKind, BatchTable};
 use walkcycle::config::ModelConfig;
 use walkcycle::data::write_measurement_csv;
 use walkcycle::effects::{ActiveEffect, builtin};
@@ -27,7 +27,7 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Four synthetic trials with known b3, a file with a bad number on line 3, and a
 /// file that does not exist.
-fn cohort(dir: &Path) -> Vec<PathBuf> {
+fn cohort(dir: &Path) -> Vec<BatchFile> {
     let mut files = Vec::new();
     for (k, b3) in TRUE_B3.iter().enumerate() {
         let mut s = Synthesis::trial_like();
@@ -45,7 +45,7 @@ fn cohort(dir: &Path) -> Vec<PathBuf> {
     .unwrap();
     files.insert(2, bad);
     files.push(dir.join("missing.csv"));
-    files
+    files.iter().map(|p| BatchFile::plain(p)).collect()
 }
 
 fn fit_template() -> FitRequest {
@@ -59,7 +59,7 @@ type Documents = Mutex<BTreeMap<String, serde_json::Value>>;
 fn run(
     kind: BatchKind,
     template: &FitRequest,
-    files: &[PathBuf],
+    files: &[BatchFile],
     shard: Shard,
     docs: &Documents,
 ) -> BatchTable {
@@ -102,8 +102,9 @@ fn a_fit_batch_recovers_every_files_viscosity_and_reports_bad_files_in_their_row
     assert_eq!(good.len(), TRUE_B3.len());
     for (r, truth) in good.iter().zip(TRUE_B3) {
         assert_eq!(r.status, "ok");
-        assert_eq!(r.verdict.as_deref(), Some("converged"));
-        let b3 = &r.fitted["b3"];
+        let s = r.summary.as_ref().unwrap();
+        assert_eq!(s.verdict, "converged");
+        let b3 = &s.fitted["b3"];
         let se = b3.stderr.expect("b3 is identifiable");
         assert!(
             (b3.value - truth).abs() < 3.0 * se,
@@ -113,7 +114,7 @@ fn a_fit_batch_recovers_every_files_viscosity_and_reports_bad_files_in_their_row
         );
         assert_eq!(b3.unit, "N m s");
         // The fit reaches the 0.4° noise; b3 held at its nominal value does not.
-        let (before, after) = (r.rms_before_deg.unwrap(), r.rms_after_deg.unwrap());
+        let (before, after) = (s.rms_before_deg, s.rms_after_deg);
         assert!((0.3..0.5).contains(&after), "{}: RMS {after}", r.file);
         assert!(before > after, "{}: {before} -> {after}", r.file);
         assert!(
@@ -129,17 +130,18 @@ fn a_fit_batch_recovers_every_files_viscosity_and_reports_bad_files_in_their_row
         e.contains("broken.csv") && e.contains("line 3"),
         "the error names file and line: {e}"
     );
-    assert!(broken.fitted.is_empty() && broken.result.is_none());
+    assert!(broken.summary.is_none() && broken.result.is_none());
     let missing = t.rows.last().unwrap().error.as_ref().unwrap();
     assert!(missing.contains("missing.csv"), "{missing}");
     assert_eq!(docs.lock().unwrap().len(), TRUE_B3.len());
 
     // A row is the single-file fit of its file, and its result the single-file document.
     let mut one = fit_template();
-    one.data = files[0].clone();
+    one.data = PathBuf::from(&files[0].path);
     let out = run_fit(&one).unwrap();
-    assert_eq!(t.rows[0].fitted["b3"].value, out.report.params["b3"].value);
-    assert_eq!(t.rows[0].rms_after_deg, Some(out.report.rms_deg));
+    let s0 = t.rows[0].summary.as_ref().unwrap();
+    assert_eq!(s0.fitted["b3"].value, out.report.params["b3"].value);
+    assert_eq!(s0.rms_after_deg, out.report.rms_deg);
     assert_eq!(
         docs.lock().unwrap()["subject0.fit.json"],
         fit_document(&one, &out).unwrap()
@@ -237,15 +239,18 @@ fn a_diagnose_batch_names_each_files_hidden_effect_and_merges_exactly() {
         files.push(p);
     }
     files.push(dir.join("absent.csv"));
+    let files: Vec<BatchFile> = files.iter().map(|p| BatchFile::plain(p)).collect();
     let template = FitRequest::new(ModelConfig::default(), PathBuf::new());
     let docs = Documents::default();
     let whole = run(BatchKind::Diagnose, &template, &files, Shard::ALL, &docs);
     for (r, truth) in whole.rows.iter().zip([0.8, 1.2]) {
-        assert_eq!(r.verdict.as_deref(), Some("missing_effect"), "{}", r.file);
-        assert_eq!(r.effect.as_deref(), Some("knee_viscosity"));
-        assert!(r.rms_after_deg.unwrap() < 0.5 && r.rms_before_deg.unwrap() > 1.0);
-        assert!(r.delta_bic.unwrap() < -10.0);
-        let b = &r.fitted["b3_extra"];
+        let s = r.summary.as_ref().unwrap();
+        assert_eq!(s.verdict, "missing_effect", "{}", r.file);
+        assert_eq!(s.effect.as_deref(), Some("knee_viscosity"));
+        assert_eq!(s.best_candidate.as_deref(), Some("knee_viscosity"));
+        assert!(s.rms_after_deg < 0.5 && s.rms_before_deg > 1.0);
+        assert!(s.delta_bic.unwrap() < -10.0);
+        let b = &s.fitted["b3_extra"];
         assert!(
             (b.value - truth).abs() < 3.0 * b.stderr.unwrap(),
             "{}: {b:?}",
@@ -398,5 +403,62 @@ fn the_cli_explains_what_a_batch_needs() {
     let (code, _, err) = cli(&["fit", "--data", a, b, "--out-dir", out, "--shard", "2/2"]);
     assert_eq!(code, 2);
     assert!(err.contains("need 0 <= I < N"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_trial_list_fits_each_trial_with_its_own_added_weight() {
+    let dir = scratch("trials");
+    let list = concat!(env!("CARGO_MANIFEST_DIR"), "/data/thesis/trials.toml");
+    let out = dir.join("fits");
+    let (code, text, err) = cli(&[
+        "fit",
+        "--trials",
+        list,
+        "--free",
+        "b3",
+        "--out-dir",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    let t = batch::from_json(&text).unwrap();
+    assert_eq!(t.rows.len(), 5);
+    assert_eq!(t.files[0].added_mass, Vec::<String>::new());
+    assert_eq!(t.files[1].added_mass, ["shank:0.45359237kg@1"]);
+    // Trial 5 in the batch is trial 5 fitted alone with its 1 lb ankle weight.
+    let trial05 = concat!(env!("CARGO_MANIFEST_DIR"), "/data/thesis/trial05.csv");
+    let (code, alone, err) = cli(&[
+        "fit",
+        "--data",
+        trial05,
+        "--free",
+        "b3",
+        "--added-mass",
+        "shank:1lb@ankle",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let alone: serde_json::Value = serde_json::from_str(&alone).unwrap();
+    let row = &t.rows[1];
+    assert!(row.file.ends_with("trial05.csv"));
+    assert_eq!(
+        row.summary.as_ref().unwrap().fitted["b3"].value,
+        alone["params"]["b3"]["value"].as_f64().unwrap()
+    );
+    let (code, _, err) = cli(&[
+        "fit",
+        "--free",
+        "b3",
+        "--trials",
+        dir.join("none.toml").to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--trials") && err.contains("none.toml"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,8 +1,50 @@
-//! The files of a batch: literal paths and glob patterns, expanded into one
-//! deterministic list, and the names of the per-file results.
+//! The files of a batch: literal paths and glob patterns, or a trial list with each
+//! file's added weights, expanded into one deterministic list; and the names of the
+//! per-file results.
 
+use crate::data::{AddedMassSegment, read_trials_toml};
+use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
+
+/// One file of a batch and what is known about its trial: the point masses added to
+/// the leg (`SEGMENT:MASS@POSITION`, as `--added-mass`), on top of the request's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatchFile {
+    pub path: String,
+    pub added_mass: Vec<String>,
+}
+
+impl BatchFile {
+    pub fn plain(path: &Path) -> Self {
+        Self {
+            path: path.display().to_string(),
+            added_mass: Vec::new(),
+        }
+    }
+}
+
+/// The files of a trial list such as `data/thesis/trials.toml` (paths relative to the
+/// list's directory), each with its added weight.
+pub fn trial_list(path: &Path) -> Result<Vec<BatchFile>, String> {
+    let trials = read_trials_toml(path).map_err(|e| e.to_string())?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    Ok(trials
+        .iter()
+        .map(|t| BatchFile {
+            path: dir.join(&t.file).display().to_string(),
+            added_mass: match (t.segment, t.position_fraction) {
+                (AddedMassSegment::Shank, Some(f)) => {
+                    vec![format!("shank:{}kg@{f}", t.added_mass_kg)]
+                }
+                (AddedMassSegment::Thigh, Some(f)) => {
+                    vec![format!("thigh:{}kg@{f}", t.added_mass_kg)]
+                }
+                _ => Vec::new(),
+            },
+        })
+        .collect())
+}
 
 fn is_pattern(s: &str) -> bool {
     s.contains(['*', '?', '['])
@@ -51,20 +93,20 @@ pub fn is_batch(specs: &[String]) -> bool {
 /// The per-file result names, `<stem>.<suffix>`; stems that occur more than once in
 /// the list get `-<index>` so no result overwrites another. Computed from the whole
 /// list, so every shard names the same file the same way.
-pub fn result_names(files: &[PathBuf], suffix: &str) -> Vec<String> {
+pub fn result_names(files: &[BatchFile], suffix: &str) -> Vec<String> {
     let stem = |p: &Path| {
         p.file_stem()
             .map_or("data".to_string(), |s| s.to_string_lossy().into_owned())
     };
     let mut counts = BTreeMap::<String, usize>::new();
     for f in files {
-        *counts.entry(stem(f)).or_default() += 1;
+        *counts.entry(stem(Path::new(&f.path))).or_default() += 1;
     }
     files
         .iter()
         .enumerate()
         .map(|(i, f)| {
-            let s = stem(f);
+            let s = stem(Path::new(&f.path));
             if counts[&s] > 1 {
                 format!("{s}-{i}.{suffix}")
             } else {
@@ -103,7 +145,8 @@ mod tests {
 
     #[test]
     fn equal_stems_get_their_index() {
-        let files = ["x/trial.csv", "y/trial.csv", "z/other.csv"].map(PathBuf::from);
+        let files =
+            ["x/trial.csv", "y/trial.csv", "z/other.csv"].map(|p| BatchFile::plain(Path::new(p)));
         assert_eq!(
             result_names(&files, "fit.json"),
             ["trial-0.fit.json", "trial-1.fit.json", "other.fit.json"]

@@ -5,7 +5,7 @@
 mod inputs;
 mod table;
 
-pub use inputs::{expand_inputs, is_batch, result_names};
+pub use inputs::{BatchFile, expand_inputs, is_batch, result_names, trial_list};
 pub use table::{BatchTable, SCHEMA, from_json, merge, to_csv, to_json};
 
 use crate::fit::{Estimate, FitReport};
@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// What a batch does with each file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -46,28 +46,42 @@ pub struct FittedValue {
     pub unit: String,
 }
 
-/// One file's summary. For `fit`: `verdict` is `converged` or `not_converged`; RMS
-/// before is, with `add`, the fit without the effects; else, with free model
-/// parameters, the fit of the toe-off state with them at their nominal values; else
-/// the starting point (nominal parameters, the first sample's state and slope). For `diagnose`: `verdict` is the
-/// diagnosis status, `effect` the missing effect it names, RMS before the baseline's,
-/// after the named effect's (the baseline's when none is named). `fitted` holds the
-/// values of the fit the row stands for. A failed file has `status` `error`, the
-/// reason in `error` and no values.
+/// What one file's fit or diagnosis found.
+///
+/// For `fit`: `verdict` is `converged` or `not_converged`; RMS before is, with `add`,
+/// the fit without the effects; else, with free model parameters, the fit of the
+/// toe-off state with them at their nominal values; else the starting point (nominal
+/// parameters, the first sample's state and slope).
+///
+/// For `diagnose`: `verdict` is the diagnosis status, `effect` the missing effect it
+/// names, RMS before the baseline's, after the named effect's (the baseline's when
+/// none is named); `best_candidate` is the candidate of lowest BIC whatever the
+/// verdict, so an `unexplained` row still shows what came closest.
+///
+/// `fitted` holds the values of the fit the row stands for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileSummary {
+    pub verdict: String,
+    pub effect: Option<String>,
+    pub rms_before_deg: f64,
+    pub rms_after_deg: f64,
+    pub delta_bic: Option<f64>,
+    pub best_candidate: Option<String>,
+    pub best_candidate_rms_deg: Option<f64>,
+    pub fitted: BTreeMap<String, FittedValue>,
+}
+
+/// One file's row: its summary and the name of its per-file result, or why it failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BatchRow {
     pub index: usize,
     pub file: String,
+    /// `ok` or `error`.
     pub status: String,
-    pub verdict: Option<String>,
-    pub effect: Option<String>,
-    pub rms_before_deg: Option<f64>,
-    pub rms_after_deg: Option<f64>,
-    pub delta_bic: Option<f64>,
-    pub fitted: BTreeMap<String, FittedValue>,
     /// The per-file result's name (in the output directory).
     pub result: Option<String>,
     pub error: Option<String>,
+    pub summary: Option<FileSummary>,
 }
 
 impl BatchRow {
@@ -76,14 +90,9 @@ impl BatchRow {
     }
 }
 
-/// What one file produced: the summary's values and the per-file document.
+/// What one file produced: its summary and its document.
 struct FileOutcome {
-    verdict: String,
-    effect: Option<String>,
-    rms_before_deg: f64,
-    rms_after_deg: f64,
-    delta_bic: Option<f64>,
-    fitted: BTreeMap<String, FittedValue>,
+    summary: FileSummary,
     document: Value,
 }
 
@@ -116,7 +125,7 @@ fn fit_file(req: &FitRequest) -> Result<FileOutcome, String> {
             (crate::fit::rms(&r), None)
         }
     };
-    Ok(FileOutcome {
+    let summary = FileSummary {
         verdict: if out.report.converged {
             "converged"
         } else {
@@ -127,9 +136,11 @@ fn fit_file(req: &FitRequest) -> Result<FileOutcome, String> {
         rms_before_deg: before,
         rms_after_deg: out.report.rms_deg,
         delta_bic,
+        best_candidate: None,
+        best_candidate_rms_deg: None,
         fitted: fitted_values(&out.report),
-        document,
-    })
+    };
+    Ok(FileOutcome { summary, document })
 }
 
 fn diagnose_file(req: &FitRequest) -> Result<FileOutcome, String> {
@@ -147,22 +158,34 @@ fn diagnose_file(req: &FitRequest) -> Result<FileOutcome, String> {
         ),
         None => (d.baseline.rms_deg, None, &d.baseline_fit),
     };
-    Ok(FileOutcome {
+    // Candidates come sorted by BIC.
+    let best = d.candidates.first();
+    let summary = FileSummary {
         verdict: d.verdict.status.to_string(),
         effect: d.verdict.effect.clone(),
         rms_before_deg: d.baseline.rms_deg,
         rms_after_deg: after,
         delta_bic,
+        best_candidate: best.map(|c| c.effect.clone()),
+        best_candidate_rms_deg: best.map(|c| c.rms_deg),
         fitted: fitted_values(report),
+    };
+    Ok(FileOutcome {
+        summary,
         document: serde_json::to_value(&d).map_err(|e| e.to_string())?,
     })
 }
 
 /// Run one file; a panic is caught and reported like any other failure so that one
 /// bad file cannot end the batch.
-fn run_file(kind: BatchKind, template: &FitRequest, path: &Path) -> Result<FileOutcome, String> {
+fn run_file(
+    kind: BatchKind,
+    template: &FitRequest,
+    file: &BatchFile,
+) -> Result<FileOutcome, String> {
     let mut req = template.clone();
-    req.data = path.to_path_buf();
+    req.data = PathBuf::from(&file.path);
+    req.added_mass.extend(file.added_mass.iter().cloned());
     catch_unwind(AssertUnwindSafe(|| match kind {
         BatchKind::Fit => fit_file(&req),
         BatchKind::Diagnose => diagnose_file(&req),
@@ -206,7 +229,7 @@ pub fn settings_record(template: &FitRequest) -> Value {
 pub fn run_batch(
     kind: BatchKind,
     template: &FitRequest,
-    files: &[PathBuf],
+    files: &[BatchFile],
     shard: Shard,
     write_result: &(dyn Fn(&str, &Value) -> Result<(), String> + Sync),
     progress: &(dyn Fn() + Sync),
@@ -217,39 +240,22 @@ pub fn run_batch(
         .indices(files.len())
         .par_iter()
         .map(|&i| {
-            let file = files[i].display().to_string();
             let outcome = run_file(kind, template, &files[i]).and_then(|o| {
                 write_result(&names[i], &o.document)?;
                 Ok(o)
             });
             progress();
-            match outcome {
-                Ok(o) => BatchRow {
-                    index: i,
-                    file,
-                    status: "ok".into(),
-                    verdict: Some(o.verdict),
-                    effect: o.effect,
-                    rms_before_deg: Some(o.rms_before_deg),
-                    rms_after_deg: Some(o.rms_after_deg),
-                    delta_bic: o.delta_bic,
-                    fitted: o.fitted,
-                    result: Some(names[i].clone()),
-                    error: None,
-                },
-                Err(e) => BatchRow {
-                    index: i,
-                    file,
-                    status: "error".into(),
-                    verdict: None,
-                    effect: None,
-                    rms_before_deg: None,
-                    rms_after_deg: None,
-                    delta_bic: None,
-                    fitted: BTreeMap::new(),
-                    result: None,
-                    error: Some(e),
-                },
+            let (status, error) = match &outcome {
+                Ok(_) => ("ok", None),
+                Err(e) => ("error", Some(e.clone())),
+            };
+            BatchRow {
+                index: i,
+                file: files[i].path.clone(),
+                status: status.into(),
+                result: outcome.is_ok().then(|| names[i].clone()),
+                error,
+                summary: outcome.ok().map(|o| o.summary),
             }
         })
         .collect();
@@ -257,7 +263,7 @@ pub fn run_batch(
         schema: SCHEMA.into(),
         kind,
         settings: settings_record(template),
-        files: files.iter().map(|f| f.display().to_string()).collect(),
+        files: files.to_vec(),
         shard: shard.recorded(),
         rows,
     }

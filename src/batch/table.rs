@@ -1,6 +1,6 @@
 //! The batch summary table: JSON (the input of `merge`) and CSV.
 
-use super::{BatchKind, BatchRow};
+use super::{BatchFile, BatchKind, BatchRow};
 use crate::data::csv_quote;
 use crate::shard::{Shard, merge_rows};
 use serde::{Deserialize, Serialize};
@@ -10,14 +10,15 @@ use std::fmt::Write as _;
 
 pub const SCHEMA: &str = "walkcycle.batch/1";
 
-/// A batch's summary: what ran, on which files (the whole list, whatever the shard),
-/// which shard (None for a whole or merged batch), the rows sorted by file index.
+/// A batch's summary: what ran, on which files (the whole list with each file's added
+/// weights, whatever the shard), which shard (None for a whole or merged batch), the
+/// rows sorted by file index.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BatchTable {
     pub schema: String,
     pub kind: BatchKind,
     pub settings: Value,
-    pub files: Vec<String>,
+    pub files: Vec<BatchFile>,
     pub shard: Option<Shard>,
     pub rows: Vec<BatchRow>,
 }
@@ -74,13 +75,14 @@ pub fn from_json(s: &str) -> Result<BatchTable, String> {
 /// determine the standard error).
 pub fn to_csv(t: &BatchTable) -> String {
     let mut units = BTreeMap::<&str, &str>::new();
-    for r in &t.rows {
-        for (k, v) in &r.fitted {
+    for s in t.rows.iter().filter_map(|r| r.summary.as_ref()) {
+        for (k, v) in &s.fitted {
             units.insert(k, &v.unit);
         }
     }
     let mut out = String::from(
-        "index,file,status,verdict,effect,rms_before_deg,rms_after_deg,delta_bic,result,error",
+        "index,file,status,verdict,effect,rms_before_deg,rms_after_deg,delta_bic,\
+         best_candidate,best_candidate_rms_deg,result,error",
     );
     for (k, u) in &units {
         let _ = write!(
@@ -92,24 +94,27 @@ pub fn to_csv(t: &BatchTable) -> String {
     }
     out.push('\n');
     let num = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-    let text = |x: &Option<String>| x.as_deref().map_or(String::new(), csv_quote);
+    let text = |x: Option<&str>| x.map_or(String::new(), csv_quote);
     for r in &t.rows {
+        let s = r.summary.as_ref();
         let _ = write!(
             out,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
             r.index,
             csv_quote(&r.file),
             r.status,
-            text(&r.verdict),
-            text(&r.effect),
-            num(r.rms_before_deg),
-            num(r.rms_after_deg),
-            num(r.delta_bic),
-            text(&r.result),
-            text(&r.error)
+            text(s.map(|s| s.verdict.as_str())),
+            text(s.and_then(|s| s.effect.as_deref())),
+            num(s.map(|s| s.rms_before_deg)),
+            num(s.map(|s| s.rms_after_deg)),
+            num(s.and_then(|s| s.delta_bic)),
+            text(s.and_then(|s| s.best_candidate.as_deref())),
+            num(s.and_then(|s| s.best_candidate_rms_deg)),
+            text(r.result.as_deref()),
+            text(r.error.as_deref())
         );
         for k in units.keys() {
-            let v = r.fitted.get(*k);
+            let v = s.and_then(|s| s.fitted.get(*k));
             let _ = write!(
                 out,
                 ",{},{}",

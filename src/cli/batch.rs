@@ -1,16 +1,22 @@
 //! `walkcycle fit` and `walkcycle diagnose` over many files: flags, output files, the
 //! printed summary.
 
-use crate::batch::{self, BatchKind, BatchTable};
+use crate::batch::{self, BatchFile, BatchKind, BatchTable};
 use crate::requests::FitRequest;
 use crate::shard::Shard;
 use clap::Args;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Flags of a batch (more than one `--data` file, a glob, `--shard` or `--out-dir`).
+/// Flags of a batch (more than one `--data` file, a glob, `--trials`, `--shard` or
+/// `--out-dir`).
 #[derive(Args, Debug, Clone, Default)]
 pub struct BatchArgs {
+    /// Batch: the files of a trial list (TOML as data/thesis/trials.toml: `[[trial]]`
+    /// with `file`, relative to the list, and the weight added to the leg), each fitted
+    /// with its own added mass. Combines with --data files.
+    #[arg(long, value_name = "FILE")]
+    pub trials: Option<PathBuf>,
     /// Batch: write per-file results (`<stem>.fit.json` / `<stem>.diagnosis.json`) and
     /// the summary (`summary.csv`, `summary.json`) into DIR.
     #[arg(long = "out-dir", value_name = "DIR")]
@@ -24,7 +30,10 @@ pub struct BatchArgs {
 impl BatchArgs {
     /// Whether the command runs as a batch.
     pub fn wanted(&self, data: &[String]) -> bool {
-        batch::is_batch(data) || self.out_dir.is_some() || self.shard.is_some()
+        batch::is_batch(data)
+            || self.trials.is_some()
+            || self.out_dir.is_some()
+            || self.shard.is_some()
     }
 }
 
@@ -59,7 +68,22 @@ pub fn run(
          (the directory is created if needed)",
     )?;
     let shard = a.shard.as_deref().map_or(Ok(Shard::ALL), Shard::parse)?;
-    let files = batch::expand_inputs(data)?;
+    let mut files: Vec<BatchFile> = if data.is_empty() {
+        Vec::new()
+    } else {
+        batch::expand_inputs(data)?
+            .iter()
+            .map(|p| BatchFile::plain(p))
+            .collect()
+    };
+    if let Some(list) = &a.trials {
+        files.extend(batch::trial_list(list).map_err(|e| format!("--trials: {e}"))?);
+    }
+    if files.is_empty() {
+        return Err(
+            "the batch has no files: give --data FILES or a --trials list with trials".into(),
+        );
+    }
     std::fs::create_dir_all(dir).map_err(|e| format!("--out-dir {}: {e}", dir.display()))?;
     let bar = super::progress::bar(shard.indices(files.len()).len(), "files");
     let t0 = std::time::Instant::now();
@@ -95,7 +119,8 @@ pub fn run(
     Ok(i32::from(table.failures() > 0))
 }
 
-/// One line per file: status or verdict, RMS before → after, the effect.
+/// One line per file: the verdict, RMS before → after, the effect (for a diagnosis
+/// without one, the closest candidate in parentheses), or the error.
 pub fn summary_text(t: &BatchTable) -> String {
     let width = t
         .rows
@@ -109,23 +134,26 @@ pub fn summary_text(t: &BatchTable) -> String {
         "file", "verdict", "RMS before -> after"
     );
     for r in &t.rows {
-        match (&r.error, r.rms_before_deg, r.rms_after_deg) {
-            (Some(e), _, _) => {
-                let _ = writeln!(o, "{:<width$}  error: {e}", r.file);
-            }
-            (None, Some(b), Some(x)) => {
+        match (&r.error, &r.summary) {
+            (None, Some(s)) => {
+                let effect = match (&s.effect, &s.best_candidate, s.best_candidate_rms_deg) {
+                    (Some(e), _, _) => e.clone(),
+                    (None, Some(b), Some(rms)) => format!("- (closest: {b}, {rms:.3} deg)"),
+                    _ => "-".into(),
+                };
                 let _ = writeln!(
                     o,
-                    "{:<width$}  {:<18} {:>9.3} -> {:>6.3} deg  {}",
-                    r.file,
-                    r.verdict.as_deref().unwrap_or(""),
-                    b,
-                    x,
-                    r.effect.as_deref().unwrap_or("-")
+                    "{:<width$}  {:<18} {:>9.3} -> {:>6.3} deg  {effect}",
+                    r.file, s.verdict, s.rms_before_deg, s.rms_after_deg
                 );
             }
-            _ => {
-                let _ = writeln!(o, "{:<width$}  {}", r.file, r.status);
+            (e, _) => {
+                let _ = writeln!(
+                    o,
+                    "{:<width$}  error: {}",
+                    r.file,
+                    e.as_deref().unwrap_or("no result")
+                );
             }
         }
     }

@@ -27,7 +27,7 @@ pub struct DiagnoseArgs {
     pub model: ModelArgs,
     /// Joint-angle CSV to diagnose. Several files or quoted glob patterns run as a
     /// batch (see --out-dir).
-    #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
+    #[arg(long, value_name = "FILE", num_args = 1.., required_unless_present = "trials")]
     pub data: Vec<String>,
     #[command(flatten)]
     pub batch: BatchArgs,

@@ -25,7 +25,7 @@ pub struct FitArgs {
     pub model: ModelArgs,
     /// Joint-angle CSV: time_s and theta/sigma/phi in _deg or _rad. Several files or
     /// quoted glob patterns run as a batch (see --out-dir).
-    #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
+    #[arg(long, value_name = "FILE", num_args = 1.., required_unless_present = "trials")]
     pub data: Vec<String>,
     #[command(flatten)]
     pub batch: BatchArgs,
