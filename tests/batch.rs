@@ -118,6 +118,12 @@ fn a_fit_batch_recovers_every_files_viscosity_and_reports_bad_files_in_their_row
         assert!((0.3..0.5).contains(&after), "{}: RMS {after}", r.file);
         assert!(before > after, "{}: {before} -> {after}", r.file);
         assert!(
+            s.delta_bic.unwrap() < -10.0,
+            "{}: {:?}",
+            r.file,
+            s.delta_bic
+        );
+        assert!(
             docs.lock()
                 .unwrap()
                 .contains_key(r.result.as_ref().unwrap())

@@ -51,7 +51,8 @@ pub struct FittedValue {
 /// For `fit`: `verdict` is `converged` or `not_converged`; RMS before is, with `add`,
 /// the fit without the effects; else, with free model parameters, the fit of the
 /// toe-off state with them at their nominal values; else the starting point (nominal
-/// parameters, the first sample's state and slope).
+/// parameters, the first sample's state and slope). `delta_bic` is after minus before
+/// where before is a fit.
 ///
 /// For `diagnose`: `verdict` is the diagnosis status, `effect` the missing effect it
 /// names, RMS before the baseline's, after the named effect's (the baseline's when
@@ -117,7 +118,8 @@ fn fit_file(req: &FitRequest) -> Result<FileOutcome, String> {
         None if !req.free.is_empty() && !req.fix_initial_state => {
             let mut nominal = req.clone();
             nominal.free.clear();
-            (run_fit(&nominal)?.report.rms_deg, None)
+            let b = run_fit(&nominal)?.report;
+            (b.rms_deg, Some(out.report.bic - b.bic))
         }
         // The start holds the nominal parameters and the first sample's state.
         None => {
