@@ -47,6 +47,8 @@ pub struct ModelConfig {
     /// The `[effects]` section as written (parsed and checked when read; see
     /// [`effects`](Self::effects)).
     pub effects_toml: toml::Table,
+    /// Parameters the model file or the flags set (the rest hold their defaults).
+    pub params_given: std::collections::BTreeSet<String>,
 }
 
 impl Default for ModelConfig {
@@ -58,6 +60,7 @@ impl Default for ModelConfig {
             layout: Layout::default(),
             bodies: BodyPlan::default(),
             effects_toml: toml::Table::new(),
+            params_given: Default::default(),
         }
     }
 }
@@ -70,6 +73,18 @@ pub struct ConfigError {
 }
 
 impl ModelConfig {
+    /// Set a parameter by its table name and remember that it was given.
+    pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), crate::model::ParamError> {
+        self.params.set(name, value)?;
+        self.params_given.insert(name.to_string());
+        Ok(())
+    }
+
+    /// Whether the model file or a flag set `name` (rather than the default holding).
+    pub fn param_given(&self, name: &str) -> bool {
+        self.params_given.contains(name)
+    }
+
     /// The effects the model file names or defines.
     pub fn effects(&self) -> crate::effects::file::EffectsConfig {
         crate::effects::file::parse(&self.effects_toml).expect("checked when the file was read")
@@ -127,8 +142,7 @@ impl ModelConfig {
                         let x = number(v).ok_or_else(|| {
                             err(format!("[params] {name} must be a number, found {v}"))
                         })?;
-                        self.params
-                            .set(name, x)
+                        self.set_param(name, x)
                             .map_err(|e| err(format!("[params] {e}")))?;
                     }
                 }

@@ -5,10 +5,12 @@
 use crate::config::ModelConfig;
 use crate::data::read_measurement_csv;
 use crate::diagnose::{Diagnosis, diagnose, with_effect};
+use crate::effects::Effect;
 use crate::fit::{Anchor, FitReport, FreeParam, INITIAL_STATE_NAMES, Method, Problem, fit};
 use crate::model::walker::{AddedMass, Layout, Leg, Segment};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Parse an added point mass, SEGMENT:MASS@POSITION[:LEG], e.g. `shank:1lb@ankle`.
 pub fn parse_added_mass(spec: &str) -> Result<AddedMass, String> {
@@ -170,14 +172,26 @@ impl FitRequest {
         Ok(r)
     }
 
-    /// The problem: the data, the model file's effects included, the toe-off state
-    /// free (or anchored), the requested parameters free.
-    pub fn problem(&self) -> Result<Problem, String> {
-        let measurement = read_measurement_csv(&self.data).map_err(|e| e.to_string())?;
+    /// Check everything but the data: the added masses, the free parameters and the
+    /// effects to add. A batch calls it once, so a misspelt name stops it before the
+    /// first file rather than failing every row.
+    pub fn validate(&self) -> Result<(), String> {
+        self.layout()?;
+        self.free_params()?;
+        self.added_effects()?;
+        Ok(())
+    }
+
+    fn layout(&self) -> Result<Layout, String> {
         let mut layout = Layout::default();
         for s in &self.added_mass {
             layout.added.push(parse_added_mass(s)?);
         }
+        Ok(layout)
+    }
+
+    /// The toe-off state (unless fixed) and the requested parameters, each once.
+    fn free_params(&self) -> Result<Vec<FreeParam>, String> {
         let mut names: Vec<String> = if self.fix_initial_state {
             Vec::new()
         } else {
@@ -189,10 +203,25 @@ impl FitRequest {
                 names.push(f.to_string());
             }
         }
-        let free = names
+        names
             .iter()
             .map(|n| FreeParam::by_name(n).map_err(|e| format!("--free: {e}")))
-            .collect::<Result<Vec<_>, _>>()?;
+            .collect()
+    }
+
+    fn added_effects(&self) -> Result<Vec<Arc<dyn Effect>>, String> {
+        let effects = self.model.effects();
+        self.add
+            .iter()
+            .map(|n| effects.resolve(n).map_err(|e| format!("--add: {e}")))
+            .collect()
+    }
+
+    /// The problem: the data, the model file's effects included, the toe-off state
+    /// free (or anchored), the requested parameters free.
+    pub fn problem(&self) -> Result<Problem, String> {
+        let (layout, free) = (self.layout()?, self.free_params()?);
+        let measurement = read_measurement_csv(&self.data).map_err(|e| e.to_string())?;
         let mut p = Problem::new(
             measurement,
             self.model.params,
@@ -202,7 +231,7 @@ impl FitRequest {
         );
         if self.anchor_toe_off {
             // The toe-off angle: as given, or else the one the first sample implies.
-            if p.params.toe_off_angle_rad == crate::model::Params::default().toe_off_angle_rad {
+            if !self.model.param_given("toe_off_angle") {
                 let q = [p.data.theta_rad[0], p.data.sigma_rad[0], p.data.phi_rad[0]];
                 p.params.toe_off_angle_rad = crate::fit::foot_angle_on_floor(&p.params, &q)?;
             }
@@ -245,15 +274,12 @@ pub fn run_fit(req: &FitRequest) -> Result<FitOutcome, String> {
             baseline: None,
         });
     }
-    let effects = req.model.effects();
+    // Resolve the effects first: a misspelt name fails before the baseline is fitted.
+    let added = req.added_effects()?;
     let before = fit(&base, req.method)?;
     let mut p = base.clone();
-    for n in &req.add {
-        p = with_effect(
-            &p,
-            &before.fitted,
-            effects.resolve(n).map_err(|e| format!("--add: {e}"))?,
-        );
+    for e in added {
+        p = with_effect(&p, &before.fitted, e);
     }
     let report = fit(&p, req.method)?;
     Ok(FitOutcome {
@@ -285,4 +311,31 @@ pub fn run_diagnosis(
     let candidates = req.model.effects().candidates();
     let d = diagnose(&base, &candidates, progress)?;
     Ok((base, d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn anchored(model_toml: &str) -> Problem {
+        let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/thesis/trial02.csv");
+        let model = ModelConfig::default()
+            .apply_toml(model_toml, "test")
+            .unwrap();
+        let mut r = FitRequest::new(model, data);
+        r.anchor_toe_off = true;
+        r.problem().unwrap()
+    }
+
+    #[test]
+    fn an_anchored_toe_off_keeps_a_given_angle_even_when_it_equals_the_default() {
+        let default = crate::model::Params::default().toe_off_angle_rad;
+        // Not given: the angle the first sample puts the toe on the floor at (68.6°).
+        let implied = anchored("").params.toe_off_angle_rad;
+        assert!((implied - default).abs() > 0.5, "{implied} vs {default}");
+        let given = anchored(&format!("[params]\ntoe_off_angle = {default}\n"));
+        assert_eq!(given.params.toe_off_angle_rad, default);
+        let other = anchored("[params]\ntoe_off_angle = 0.9\n");
+        assert_eq!(other.params.toe_off_angle_rad, 0.9);
+    }
 }

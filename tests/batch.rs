@@ -74,6 +74,7 @@ fn run(
         },
         &|| {},
     )
+    .unwrap()
 }
 
 #[test]
@@ -94,7 +95,8 @@ fn a_fit_batch_recovers_every_files_viscosity_and_reports_bad_files_in_their_row
         &|| {
             calls.fetch_add(1, Ordering::Relaxed);
         },
-    );
+    )
+    .unwrap();
     assert_eq!(calls.load(Ordering::Relaxed), files.len());
     assert_eq!(t.rows.len(), files.len());
     assert_eq!(t.failures(), 2);
@@ -406,6 +408,23 @@ fn the_cli_explains_what_a_batch_needs() {
     let (code, _, err) = cli(&["fit", "--data", &nothing, "--out-dir", out]);
     assert_eq!(code, 2);
     assert!(err.contains("matches no file"), "{err}");
+    // A misspelt name stops the batch before the first file (the files do not exist).
+    let (code, _, err) = cli(&[
+        "fit",
+        "--data",
+        a,
+        b,
+        "--out-dir",
+        out,
+        "--add",
+        "knee_viscosty",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown effect 'knee_viscosty'"), "{err}");
+    let (code, _, err) = cli(&["fit", "--data", a, b, "--out-dir", out, "--free", "b9"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--free: unknown parameter 'b9'"), "{err}");
+    assert!(!dir.join("out/summary.csv").exists());
     let (code, _, err) = cli(&["fit", "--data", a, b, "--out-dir", out, "--shard", "2/2"]);
     assert_eq!(code, 2);
     assert!(err.contains("need 0 <= I < N"), "{err}");

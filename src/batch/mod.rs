@@ -178,6 +178,14 @@ fn diagnose_file(req: &FitRequest) -> Result<FileOutcome, String> {
     })
 }
 
+/// The template applied to one file: its path, its added masses after the template's.
+fn file_request(template: &FitRequest, file: &BatchFile) -> FitRequest {
+    let mut req = template.clone();
+    req.data = PathBuf::from(&file.path);
+    req.added_mass.extend(file.added_mass.iter().cloned());
+    req
+}
+
 /// Run one file; a panic is caught and reported like any other failure so that one
 /// bad file cannot end the batch.
 fn run_file(
@@ -185,9 +193,7 @@ fn run_file(
     template: &FitRequest,
     file: &BatchFile,
 ) -> Result<FileOutcome, String> {
-    let mut req = template.clone();
-    req.data = PathBuf::from(&file.path);
-    req.added_mass.extend(file.added_mass.iter().cloned());
+    let req = file_request(template, file);
     catch_unwind(AssertUnwindSafe(|| match kind {
         BatchKind::Fit => fit_file(&req),
         BatchKind::Diagnose => diagnose_file(&req),
@@ -228,6 +234,9 @@ pub fn settings_record(template: &FitRequest) -> Value {
 /// Run the shard's files in parallel. `write_result(name, document)` stores a file's
 /// document (the one `--json` prints for a single file); when it fails, that file's
 /// row reports it. `progress` is called once per file.
+///
+/// The request is checked first, with every file's added masses: a misspelt
+/// parameter or effect is an error of the whole batch, not of each row.
 pub fn run_batch(
     kind: BatchKind,
     template: &FitRequest,
@@ -235,8 +244,14 @@ pub fn run_batch(
     shard: Shard,
     write_result: &(dyn Fn(&str, &Value) -> Result<(), String> + Sync),
     progress: &(dyn Fn() + Sync),
-) -> BatchTable {
+) -> Result<BatchTable, String> {
     use rayon::prelude::*;
+    template.validate()?;
+    for f in files.iter().filter(|f| !f.added_mass.is_empty()) {
+        file_request(template, f)
+            .validate()
+            .map_err(|e| format!("{}: {e}", f.path))?;
+    }
     let names = result_names(files, kind.result_suffix());
     let rows = shard
         .indices(files.len())
@@ -261,12 +276,12 @@ pub fn run_batch(
             }
         })
         .collect();
-    BatchTable {
+    Ok(BatchTable {
         schema: SCHEMA.into(),
         kind,
         settings: settings_record(template),
         files: files.to_vec(),
         shard: shard.recorded(),
         rows,
-    }
+    })
 }

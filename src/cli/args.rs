@@ -165,8 +165,7 @@ impl ModelArgs {
                     value.trim()
                 )
             })?;
-            cfg.params
-                .set(name.trim(), v)
+            cfg.set_param(name.trim(), v)
                 .map_err(|e| format!("--param: {e}"))?;
         }
         if let Some(g) = &self.gait {

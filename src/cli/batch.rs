@@ -97,7 +97,7 @@ pub fn run(
             write(&dir.join(name), &(text + "\n"))
         },
         &|| bar.inc(1),
-    );
+    )?;
     let secs = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let (csv, js) = summary_paths(dir, shard);

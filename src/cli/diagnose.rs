@@ -179,9 +179,10 @@ pub fn run_generate(a: &GenerateArgs) -> Result<(), String> {
     let cfg = a.model.resolve()?;
     let effects = cfg.effects();
     let mut s = Synthesis::trial_like();
+    // The trial-like toe-off angle unless one was given.
     let angle = s.params.toe_off_angle_rad;
     s.params = cfg.params;
-    if s.params.toe_off_angle_rad == crate::model::Params::default().toe_off_angle_rad {
+    if !cfg.param_given("toe_off_angle") {
         s.params.toe_off_angle_rad = angle;
     }
     s.options = cfg.options;
