@@ -432,12 +432,35 @@ int wc_fit_json(const char *csv_path, const char *options_json, char **json_out)
 int wc_diagnose_json(const char *csv_path, const char *model_toml_or_null, char **json_out);
 
 /**
- * Release a string returned by wc_fit_json or wc_diagnose_json. NULL is ignored.
+ * As wc_diagnose_json, with the options of a diagnosis as JSON: exactly the document
+ * `walkcycle diagnose --json` prints with the corresponding flags.
+ *
+ * `options_json`: NULL, "" or a JSON object with any of the keys
+ *   "added_mass": ["shank:1lb@ankle", ...]   known added point masses (--added-mass)
+ *   "anchor_toe_off": false        tie the toe-off state to the toe on the floor at the
+ *                                  toe-off angle; needed to detect a clock offset
+ *                                  (--anchor-toe-off)
+ *   "model_toml": "..."            a model file's text, as for wc_diagnose_json (--model)
+ * The fit options of wc_fit_json ("free", "add", ...) are refused: a diagnosis
+ * chooses what to free and add itself.
+ *
+ * Returns and fails as wc_diagnose_json; options that are not a JSON object or hold
+ * an unknown key or a wrong type, or a bad added mass, are WC_ERR_INVALID_ARGUMENT.
+ *
+ * # Safety
+ * `csv_path` and `options_json` are NULL or NUL-terminated strings; `json_out` is
+ * NULL or points to a writable `char *`.
+ */
+int wc_diagnose_options_json(const char *csv_path, const char *options_json, char **json_out);
+
+/**
+ * Release a string returned by wc_fit_json, wc_diagnose_json or
+ * wc_diagnose_options_json. NULL is ignored.
  * The string is invalid afterwards; release each string once, and never pass other
  * pointers (not even from malloc).
  *
  * # Safety
- * `s` is NULL or a string from wc_fit_json or wc_diagnose_json, not released before.
+ * `s` is NULL or a string from one of those functions, not released before.
  */
 void wc_string_free(char *s);
 

@@ -74,6 +74,21 @@ pub fn parse_added_mass(spec: &str) -> Result<AddedMass, String> {
     Ok(a)
 }
 
+/// The keys of a fit's options JSON.
+const FIT_KEYS: &[&str] = &[
+    "free",
+    "method",
+    "added_mass",
+    "add",
+    "fix_initial_state",
+    "anchor_toe_off",
+    "model_toml",
+];
+
+/// The keys of a diagnosis's options JSON (what is free and added is the diagnosis's
+/// own business).
+const DIAGNOSIS_KEYS: &[&str] = &["added_mass", "anchor_toe_off", "model_toml"];
+
 /// A fit: the model, the data, what is free, which effects to add.
 #[derive(Debug, Clone)]
 pub struct FitRequest {
@@ -109,6 +124,20 @@ impl FitRequest {
     /// `{"free": ["b3"], "method": "lm", "added_mass": ["shank:1lb@ankle"],
     ///   "add": ["knee_viscosity"], "fix_initial_state": false, "model_toml": "..."}`.
     pub fn from_json(data: &Path, options_json: Option<&str>) -> Result<Self, String> {
+        Self::from_json_keys(data, options_json, FIT_KEYS)
+    }
+
+    /// A diagnosis request from a JSON object of options: only the keys that apply to
+    /// a diagnosis, `{"added_mass": [...], "anchor_toe_off": true, "model_toml": "..."}`.
+    pub fn diagnosis_from_json(data: &Path, options_json: Option<&str>) -> Result<Self, String> {
+        Self::from_json_keys(data, options_json, DIAGNOSIS_KEYS)
+    }
+
+    fn from_json_keys(
+        data: &Path,
+        options_json: Option<&str>,
+        known: &[&str],
+    ) -> Result<Self, String> {
         let v: Value = match options_json {
             Some(t) if !t.trim().is_empty() => {
                 serde_json::from_str(t).map_err(|e| format!("options JSON: {e}"))?
@@ -130,22 +159,11 @@ impl FitRequest {
                 Some(_) => Err(format!("options JSON: {key} must be an array of strings")),
             }
         };
-        for k in obj.keys() {
-            if ![
-                "free",
-                "method",
-                "added_mass",
-                "add",
-                "fix_initial_state",
-                "anchor_toe_off",
-                "model_toml",
-            ]
-            .contains(&k.as_str())
-            {
-                return Err(format!(
-                    "options JSON: unknown key '{k}' (known: free, method, added_mass, add, fix_initial_state, anchor_toe_off, model_toml)"
-                ));
-            }
+        if let Some(k) = obj.keys().find(|k| !known.contains(&k.as_str())) {
+            return Err(format!(
+                "options JSON: unknown key '{k}' (known: {})",
+                known.join(", ")
+            ));
         }
         let model = match obj.get("model_toml") {
             Some(Value::String(t)) => ModelConfig::default()

@@ -1178,6 +1178,28 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
     assert_eq!(v["schema"], "walkcycle.diagnosis/1");
     assert_eq!(v["data"]["path"], TRIAL);
 
+    // The diagnosis with options = the CLI's with the same flags.
+    let printed = cli(&[
+        "diagnose",
+        "--json",
+        "--data",
+        TRIAL,
+        "--added-mass",
+        "shank:1lb@ankle",
+        "--anchor-toe-off",
+    ]);
+    let c = doc("diagnose_options");
+    assert_eq!(
+        format!("{c}\n"),
+        printed,
+        "wc_diagnose_options_json vs the CLI"
+    );
+    let with_weight = parse_json("diagnose_options", c);
+    assert_ne!(
+        with_weight["baseline"]["rms_deg"], v["baseline"]["rms_deg"],
+        "the weight and the anchor change the baseline"
+    );
+
     // Bad calls: status, *json_out reset to NULL, and the message the request
     // layer gives for the same input (each also checked for what makes it specific).
     let cases: HashMap<&str, (i32, &str, &str)> = out
@@ -1205,6 +1227,14 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
         .to_string();
     let fit = |m: String| format!("wc_fit_json: {m}");
     let diag = |m: String| format!("wc_diagnose_json: {m}");
+    let diag_opts = |m: String| format!("wc_diagnose_options_json: {m}");
+    let diagnosis_options_err = |options: &str| {
+        let e = FitRequest::diagnosis_from_json(&trial, Some(options)).map(|r| r.problem());
+        match e {
+            Err(e) | Ok(Err(e)) => e,
+            Ok(Ok(_)) => panic!("{options} is accepted"),
+        }
+    };
     let expected: Vec<(&str, i32, String, &str)> = vec![
         (
             "fit_null_path",
@@ -1313,6 +1343,24 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
             2,
             diag(toml_err("[params]\nb9 = 1.0\n")),
             "model_toml: [params] unknown parameter 'b9'",
+        ),
+        (
+            "diagnose_fit_option",
+            2,
+            diag_opts(diagnosis_options_err(r#"{"free": ["b3"]}"#)),
+            "options JSON: unknown key 'free' (known: added_mass, anchor_toe_off, model_toml)",
+        ),
+        (
+            "diagnose_bad_added_mass",
+            2,
+            diag_opts(diagnosis_options_err(r#"{"added_mass": ["arm:1kg@0.5"]}"#)),
+            "segment 'arm' must be shank or thigh",
+        ),
+        (
+            "diagnose_options_null_path",
+            1,
+            diag_opts("csv_path is NULL".into()),
+            "csv_path",
         ),
         (
             "toml_bad_utf8",

@@ -114,6 +114,12 @@ fn to_c_json(value: &impl Serialize) -> Res<CString> {
     })
 }
 
+/// The diagnosis document of a request, computed on a pool of its own.
+fn diagnosis_json(req: &FitRequest) -> Res<CString> {
+    let (_, diagnosis) = on_own_pool(|| run_diagnosis(req, &|| {}))?.map_err(request_error)?;
+    to_c_json(&diagnosis)
+}
+
 /// Run `body` for a `char **json_out` function: the out-pointer is checked and set to
 /// NULL first, and receives the string only on success.
 ///
@@ -230,20 +236,54 @@ pub unsafe extern "C" fn wc_diagnose_json(
                     .map_err(|e| Failure::invalid(e.to_string()))?,
                 None => ModelConfig::default(),
             };
-            let req = FitRequest::new(model, Path::new(path).to_path_buf());
-            let (_, diagnosis) =
-                on_own_pool(|| run_diagnosis(&req, &|| {}))?.map_err(request_error)?;
-            to_c_json(&diagnosis)
+            diagnosis_json(&FitRequest::new(model, Path::new(path).to_path_buf()))
         })
     }
 }
 
-/// Release a string returned by wc_fit_json or wc_diagnose_json. NULL is ignored.
+/// As wc_diagnose_json, with the options of a diagnosis as JSON: exactly the document
+/// `walkcycle diagnose --json` prints with the corresponding flags.
+///
+/// `options_json`: NULL, "" or a JSON object with any of the keys
+///   "added_mass": ["shank:1lb@ankle", ...]   known added point masses (--added-mass)
+///   "anchor_toe_off": false        tie the toe-off state to the toe on the floor at the
+///                                  toe-off angle; needed to detect a clock offset
+///                                  (--anchor-toe-off)
+///   "model_toml": "..."            a model file's text, as for wc_diagnose_json (--model)
+/// The fit options of wc_fit_json ("free", "add", ...) are refused: a diagnosis
+/// chooses what to free and add itself.
+///
+/// Returns and fails as wc_diagnose_json; options that are not a JSON object or hold
+/// an unknown key or a wrong type, or a bad added mass, are WC_ERR_INVALID_ARGUMENT.
+///
+/// # Safety
+/// `csv_path` and `options_json` are NULL or NUL-terminated strings; `json_out` is
+/// NULL or points to a writable `char *`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn wc_diagnose_options_json(
+    csv_path: *const c_char,
+    options_json: *const c_char,
+    json_out: *mut *mut c_char,
+) -> c_int {
+    // SAFETY: the caller's contract.
+    unsafe {
+        json_call("wc_diagnose_options_json", json_out, || {
+            let path = required_text(csv_path, "csv_path")?;
+            let options = optional_text(options_json, "options_json")?;
+            let req =
+                FitRequest::diagnosis_from_json(Path::new(path), options).map_err(request_error)?;
+            diagnosis_json(&req)
+        })
+    }
+}
+
+/// Release a string returned by wc_fit_json, wc_diagnose_json or
+/// wc_diagnose_options_json. NULL is ignored.
 /// The string is invalid afterwards; release each string once, and never pass other
 /// pointers (not even from malloc).
 ///
 /// # Safety
-/// `s` is NULL or a string from wc_fit_json or wc_diagnose_json, not released before.
+/// `s` is NULL or a string from one of those functions, not released before.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn wc_string_free(s: *mut c_char) {
     guard(

@@ -1,5 +1,6 @@
 /*
- * json.c: the JSON entry points (wc_fit_json, wc_diagnose_json, wc_string_free) from C.
+ * json.c: the JSON entry points (wc_fit_json, wc_diagnose_json, wc_diagnose_options_json,
+ * wc_string_free) from C.
  *
  *   json DATA.csv [DIAGNOSE.csv | -]
  *
@@ -66,6 +67,16 @@ static void bad_diagnose(const char *name, const char *path, const char *toml)
     }
 }
 
+static void bad_diagnose_options(const char *name, const char *path, const char *options)
+{
+    char *out = &sentinel;
+    int status = wc_diagnose_options_json(path, options, &out);
+    report(name, status, out);
+    if (out != &sentinel) {
+        wc_string_free(out);
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *data;
@@ -109,6 +120,13 @@ int main(int argc, char **argv)
         block("diagnose_model_toml", status, json);
         wc_string_free(json);
         json = NULL;
+        /* As `walkcycle diagnose --json --added-mass shank:1lb@ankle --anchor-toe-off`. */
+        status = wc_diagnose_options_json(
+            diagnose_data, "{\"added_mass\": [\"shank:1lb@ankle\"], \"anchor_toe_off\": true}",
+            &json);
+        block("diagnose_options", status, json);
+        wc_string_free(json);
+        json = NULL;
     }
 
     /* Bad calls: each a status, a specific message and *json_out reset to NULL. */
@@ -131,6 +149,9 @@ int main(int argc, char **argv)
     bad_diagnose("bad_toml", data, "[params\nb3 = 0.05\n");
     bad_diagnose("toml_unknown_param", data, "[params]\nb9 = 1.0\n");
     bad_diagnose("toml_bad_utf8", data, "[params]\nb3 = \"\xff\"\n");
+    bad_diagnose_options("diagnose_fit_option", data, "{\"free\": [\"b3\"]}");
+    bad_diagnose_options("diagnose_bad_added_mass", data, "{\"added_mass\": [\"arm:1kg@0.5\"]}");
+    bad_diagnose_options("diagnose_options_null_path", NULL, NULL);
 
     /* wc_string_free(NULL) is a no-op, and a success clears the message. */
     wc_string_free(NULL);
