@@ -3,7 +3,8 @@
 //! Target ≤ 2 s; walks/s/core = 400 / time / threads.
 
 use walkcycle::gait::WalkSettings;
-use walkcycle::gait::sweep::{Axis, Grid, Shard, run_sweep};
+use walkcycle::gait::sweep::{Axis, Grid, run_sweep};
+use walkcycle::shard::Shard;
 
 fn main() {
     divan::main();

@@ -56,6 +56,12 @@
 #define WC_ERR_INTERNAL 7
 
 /**
+ * A data file cannot be read or parsed (missing, no column for an angle, a value
+ * that is not a number); the message names the file and the line.
+ */
+#define WC_ERR_DATA 8
+
+/**
  * Phase 0: three-link swing, knee free.
  */
 #define WC_PHASE_SWING 0
@@ -384,10 +390,11 @@ const char *wc_param_description(size_t i);
  * On success returns WC_OK and stores in `*json_out` a NUL-terminated UTF-8 string
  * allocated by the library: release it with wc_string_free (not free()). On error
  * `*json_out` is set to NULL and the message tells why: NULL csv_path or json_out
- * (WC_ERR_NULL_POINTER); a string that is not UTF-8, options that are not a JSON
- * object or hold an unknown key or a wrong type, a bad model_toml, a data file that
- * cannot be read or parsed, an unknown parameter or effect name, a fit that cannot
- * be carried out (WC_ERR_INVALID_ARGUMENT).
+ * (WC_ERR_NULL_POINTER); a data file that cannot be read or parsed (WC_ERR_DATA);
+ * a string that is not UTF-8, options that are not a JSON object or hold an unknown
+ * key or a wrong type, a bad model_toml, an unknown parameter or effect name (the
+ * message starts with the key, e.g. "free: unknown parameter 'b9'"), a fit that
+ * cannot be carried out (WC_ERR_INVALID_ARGUMENT).
  *
  * The call blocks until the fit is done (typically milliseconds to a second).
  * Calls on different threads may run at once.
@@ -416,9 +423,9 @@ int wc_fit_json(const char *csv_path, const char *options_json, char **json_out)
  * On success returns WC_OK and stores in `*json_out` a NUL-terminated UTF-8 string
  * allocated by the library: release it with wc_string_free. On error `*json_out` is
  * set to NULL and the message tells why: NULL csv_path or json_out
- * (WC_ERR_NULL_POINTER); a string that is not UTF-8, a bad model TOML (the message
- * starts with "model_toml:"), a data file that cannot be read or parsed, a fit that
- * cannot be carried out (WC_ERR_INVALID_ARGUMENT).
+ * (WC_ERR_NULL_POINTER); a data file that cannot be read or parsed (WC_ERR_DATA);
+ * a string that is not UTF-8, a bad model TOML (the message starts with
+ * "model_toml:"), a fit that cannot be carried out (WC_ERR_INVALID_ARGUMENT).
  *
  * The call blocks until the diagnosis is done (about a second: one fit per
  * candidate, run in parallel on worker threads that the call starts and joins

@@ -12,11 +12,78 @@ use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+/// What kind of failure a request met.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RequestErrorKind {
+    /// An option is wrong: an unknown name, a bad value, options that are not JSON.
+    Option,
+    /// The data file cannot be read or parsed.
+    Data,
+    /// The fit or diagnosis could not be carried out.
+    Fit,
+}
+
+/// Why a request failed, and which option is to blame. The option is named by its
+/// JSON key (`free`, `added_mass`); the CLI flag is the key with `--` and dashes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RequestError {
+    pub kind: RequestErrorKind,
+    pub option: Option<&'static str>,
+    pub message: String,
+}
+
+impl RequestError {
+    fn option(key: &'static str, message: String) -> Self {
+        Self {
+            kind: RequestErrorKind::Option,
+            option: Some(key),
+            message,
+        }
+    }
+
+    fn invalid(message: String) -> Self {
+        Self {
+            kind: RequestErrorKind::Option,
+            option: None,
+            message,
+        }
+    }
+
+    /// The message as the command line says it: the option as its flag, `--free: ...`.
+    pub fn flag_text(&self) -> String {
+        match self.option {
+            Some(k) => format!("--{}: {}", k.replace('_', "-"), self.message),
+            None => self.message.clone(),
+        }
+    }
+}
+
+/// The message with the option as its JSON key, `free: ...`.
+impl std::fmt::Display for RequestError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.option {
+            Some(k) => write!(f, "{k}: {}", self.message),
+            None => f.write_str(&self.message),
+        }
+    }
+}
+
+/// The fit layer's own failures.
+impl From<String> for RequestError {
+    fn from(message: String) -> Self {
+        Self {
+            kind: RequestErrorKind::Fit,
+            option: None,
+            message,
+        }
+    }
+}
+
 /// Parse an added point mass, SEGMENT:MASS@POSITION[:LEG], e.g. `shank:1lb@ankle`.
 pub fn parse_added_mass(spec: &str) -> Result<AddedMass, String> {
     let bad = |why: &str| {
         format!(
-            "--added-mass '{spec}': {why} (expected SEGMENT:MASS@POSITION[:LEG], e.g. shank:0.4536kg@ankle)"
+            "{why} in '{spec}' (expected SEGMENT:MASS@POSITION[:LEG], e.g. shank:0.4536kg@ankle)"
         )
     };
     let (seg, rest) = spec
@@ -123,14 +190,17 @@ impl FitRequest {
     /// A request from a JSON object of options (the C ABI's `options_json`):
     /// `{"free": ["b3"], "method": "lm", "added_mass": ["shank:1lb@ankle"],
     ///   "add": ["knee_viscosity"], "fix_initial_state": false, "model_toml": "..."}`.
-    pub fn from_json(data: &Path, options_json: Option<&str>) -> Result<Self, String> {
-        Self::from_json_keys(data, options_json, FIT_KEYS)
+    pub fn from_json(data: &Path, options_json: Option<&str>) -> Result<Self, RequestError> {
+        Self::from_json_keys(data, options_json, FIT_KEYS).map_err(RequestError::invalid)
     }
 
     /// A diagnosis request from a JSON object of options: only the keys that apply to
     /// a diagnosis, `{"added_mass": [...], "anchor_toe_off": true, "model_toml": "..."}`.
-    pub fn diagnosis_from_json(data: &Path, options_json: Option<&str>) -> Result<Self, String> {
-        Self::from_json_keys(data, options_json, DIAGNOSIS_KEYS)
+    pub fn diagnosis_from_json(
+        data: &Path,
+        options_json: Option<&str>,
+    ) -> Result<Self, RequestError> {
+        Self::from_json_keys(data, options_json, DIAGNOSIS_KEYS).map_err(RequestError::invalid)
     }
 
     fn from_json_keys(
@@ -193,23 +263,25 @@ impl FitRequest {
     /// Check everything but the data: the added masses, the free parameters and the
     /// effects to add. A batch calls it once, so a misspelt name stops it before the
     /// first file rather than failing every row.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), RequestError> {
         self.layout()?;
         self.free_params()?;
         self.added_effects()?;
         Ok(())
     }
 
-    fn layout(&self) -> Result<Layout, String> {
+    fn layout(&self) -> Result<Layout, RequestError> {
         let mut layout = Layout::default();
         for s in &self.added_mass {
-            layout.added.push(parse_added_mass(s)?);
+            layout
+                .added
+                .push(parse_added_mass(s).map_err(|e| RequestError::option("added_mass", e))?);
         }
         Ok(layout)
     }
 
     /// The toe-off state (unless fixed) and the requested parameters, each once.
-    fn free_params(&self) -> Result<Vec<FreeParam>, String> {
+    fn free_params(&self) -> Result<Vec<FreeParam>, RequestError> {
         let mut names: Vec<String> = if self.fix_initial_state {
             Vec::new()
         } else {
@@ -223,23 +295,31 @@ impl FitRequest {
         }
         names
             .iter()
-            .map(|n| FreeParam::by_name(n).map_err(|e| format!("--free: {e}")))
+            .map(|n| FreeParam::by_name(n).map_err(|e| RequestError::option("free", e)))
             .collect()
     }
 
-    fn added_effects(&self) -> Result<Vec<Arc<dyn Effect>>, String> {
+    fn added_effects(&self) -> Result<Vec<Arc<dyn Effect>>, RequestError> {
         let effects = self.model.effects();
         self.add
             .iter()
-            .map(|n| effects.resolve(n).map_err(|e| format!("--add: {e}")))
+            .map(|n| {
+                effects
+                    .resolve(n)
+                    .map_err(|e| RequestError::option("add", e))
+            })
             .collect()
     }
 
     /// The problem: the data, the model file's effects included, the toe-off state
     /// free (or anchored), the requested parameters free.
-    pub fn problem(&self) -> Result<Problem, String> {
+    pub fn problem(&self) -> Result<Problem, RequestError> {
         let (layout, free) = (self.layout()?, self.free_params()?);
-        let measurement = read_measurement_csv(&self.data).map_err(|e| e.to_string())?;
+        let measurement = read_measurement_csv(&self.data).map_err(|e| RequestError {
+            kind: RequestErrorKind::Data,
+            option: None,
+            message: e.to_string(),
+        })?;
         let mut p = Problem::new(
             measurement,
             self.model.params,
@@ -282,7 +362,7 @@ pub struct FitOutcome {
     pub baseline: Option<(Problem, FitReport)>,
 }
 
-pub fn run_fit(req: &FitRequest) -> Result<FitOutcome, String> {
+pub fn run_fit(req: &FitRequest) -> Result<FitOutcome, RequestError> {
     let base = req.problem()?;
     if req.add.is_empty() {
         let report = fit(&base, req.method)?;
@@ -324,7 +404,7 @@ pub fn fit_document(req: &FitRequest, out: &FitOutcome) -> Result<Value, String>
 pub fn run_diagnosis(
     req: &FitRequest,
     progress: &(dyn Fn() + Sync),
-) -> Result<(Problem, Diagnosis), String> {
+) -> Result<(Problem, Diagnosis), RequestError> {
     let base = req.problem()?;
     let candidates = req.model.effects().candidates();
     let d = diagnose(&base, &candidates, progress)?;

@@ -1211,10 +1211,14 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
         })
         .collect();
     let trial = root().join(TRIAL);
-    let options_err = |options: &str| FitRequest::from_json(&trial, Some(options)).unwrap_err();
+    let options_err = |options: &str| {
+        FitRequest::from_json(&trial, Some(options))
+            .unwrap_err()
+            .to_string()
+    };
     let fit_err = |options: &str| {
         let req = FitRequest::from_json(&trial, Some(options)).unwrap();
-        run_fit(&req).err().unwrap()
+        run_fit(&req).err().unwrap().to_string()
     };
     let toml_err = |text: &str| {
         ModelConfig::default()
@@ -1231,7 +1235,7 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
     let diagnosis_options_err = |options: &str| {
         let e = FitRequest::diagnosis_from_json(&trial, Some(options)).map(|r| r.problem());
         match e {
-            Err(e) | Ok(Err(e)) => e,
+            Err(e) | Ok(Err(e)) => e.to_string(),
             Ok(Ok(_)) => panic!("{options} is accepted"),
         }
     };
@@ -1300,17 +1304,17 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
             "unknown_free_param",
             2,
             fit(fit_err(r#"{"free": ["b9"]}"#)),
-            "unknown parameter 'b9'",
+            "wc_fit_json: free: unknown parameter 'b9'",
         ),
         (
             "unknown_effect",
             2,
             fit(fit_err(r#"{"add": ["warp_drive"]}"#)),
-            "unknown effect 'warp_drive'",
+            "wc_fit_json: add: unknown effect 'warp_drive'",
         ),
         (
             "fit_missing_file",
-            2,
+            8,
             fit(missing.clone()),
             "no/such/trial.csv",
         ),
@@ -1328,7 +1332,7 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
         ),
         (
             "diagnose_missing_file",
-            2,
+            8,
             diag(missing),
             "no/such/trial.csv",
         ),
@@ -1354,7 +1358,7 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
             "diagnose_bad_added_mass",
             2,
             diag_opts(diagnosis_options_err(r#"{"added_mass": ["arm:1kg@0.5"]}"#)),
-            "segment 'arm' must be shank or thigh",
+            "added_mass: segment 'arm' must be shank or thigh in 'arm:1kg@0.5'",
         ),
         (
             "diagnose_options_null_path",

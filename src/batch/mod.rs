@@ -9,7 +9,7 @@ pub use inputs::{BatchFile, expand_inputs, is_batch, result_names, trial_list};
 pub use table::{BatchTable, SCHEMA, from_json, merge, to_csv, to_json};
 
 use crate::fit::{Estimate, FitReport};
-use crate::requests::{FitRequest, fit_document, run_diagnosis, run_fit};
+use crate::requests::{FitRequest, RequestError, fit_document, run_diagnosis, run_fit};
 use crate::shard::Shard;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
@@ -110,7 +110,7 @@ fn fitted_values(r: &FitReport) -> BTreeMap<String, FittedValue> {
         .collect()
 }
 
-fn fit_file(req: &FitRequest) -> Result<FileOutcome, String> {
+fn fit_file(req: &FitRequest) -> Result<FileOutcome, RequestError> {
     let out = run_fit(req)?;
     let document = fit_document(req, &out)?;
     let (before, delta_bic) = match &out.baseline {
@@ -145,7 +145,7 @@ fn fit_file(req: &FitRequest) -> Result<FileOutcome, String> {
     Ok(FileOutcome { summary, document })
 }
 
-fn diagnose_file(req: &FitRequest) -> Result<FileOutcome, String> {
+fn diagnose_file(req: &FitRequest) -> Result<FileOutcome, RequestError> {
     let (_, d) = run_diagnosis(req, &|| {})?;
     let named = d
         .verdict
@@ -194,9 +194,12 @@ fn run_file(
     file: &BatchFile,
 ) -> Result<FileOutcome, String> {
     let req = file_request(template, file);
-    catch_unwind(AssertUnwindSafe(|| match kind {
-        BatchKind::Fit => fit_file(&req),
-        BatchKind::Diagnose => diagnose_file(&req),
+    catch_unwind(AssertUnwindSafe(|| {
+        match kind {
+            BatchKind::Fit => fit_file(&req),
+            BatchKind::Diagnose => diagnose_file(&req),
+        }
+        .map_err(|e| e.to_string())
     }))
     .unwrap_or_else(|p| {
         let what = p
@@ -244,13 +247,16 @@ pub fn run_batch(
     shard: Shard,
     write_result: &(dyn Fn(&str, &Value) -> Result<(), String> + Sync),
     progress: &(dyn Fn() + Sync),
-) -> Result<BatchTable, String> {
+) -> Result<BatchTable, RequestError> {
     use rayon::prelude::*;
     template.validate()?;
     for f in files.iter().filter(|f| !f.added_mass.is_empty()) {
         file_request(template, f)
             .validate()
-            .map_err(|e| format!("{}: {e}", f.path))?;
+            .map_err(|e| RequestError {
+                message: format!("{}: {}", f.path, e.message),
+                ..e
+            })?;
     }
     let names = result_names(files, kind.result_suffix());
     let rows = shard

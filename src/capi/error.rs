@@ -29,6 +29,9 @@ pub const WC_ERR_CALLBACK: c_int = 5;
 pub const WC_ERR_SIMULATION: c_int = 6;
 /// An internal error (a bug in walkcycle, caught before it crossed the boundary).
 pub const WC_ERR_INTERNAL: c_int = 7;
+/// A data file cannot be read or parsed (missing, no column for an angle, a value
+/// that is not a number); the message names the file and the line.
+pub const WC_ERR_DATA: c_int = 8;
 
 /// Room for a message, including its terminating NUL; longer ones are truncated.
 const CAPACITY: usize = 1024;

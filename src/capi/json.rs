@@ -5,9 +5,11 @@
 //! ([`crate::requests`]) does the work, its document is pretty-printed exactly as the
 //! CLI prints it and handed out as a library-allocated string (`wc_string_free`).
 
-use super::error::{Failure, Res, WC_ERR_INTERNAL, guard, status};
+use super::error::{Failure, Res, WC_ERR_DATA, WC_ERR_INTERNAL, guard, status};
 use crate::config::ModelConfig;
-use crate::requests::{FitRequest, fit_document, run_diagnosis, run_fit};
+use crate::requests::{
+    FitRequest, RequestError, RequestErrorKind, fit_document, run_diagnosis, run_fit,
+};
 use serde::Serialize;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
@@ -59,9 +61,13 @@ unsafe fn reset_out(out: *mut *mut c_char) -> Res<()> {
     Ok(())
 }
 
-/// The request layer refused the request or could not carry it out.
-fn request_error(message: String) -> Failure {
-    Failure::invalid(message)
+/// The request layer refused the request or could not carry it out: a data file
+/// that cannot be read or parsed is WC_ERR_DATA, anything else an invalid argument.
+fn request_error(e: RequestError) -> Failure {
+    match e.kind {
+        RequestErrorKind::Data => Failure::new(WC_ERR_DATA, e.to_string()),
+        RequestErrorKind::Option | RequestErrorKind::Fit => Failure::invalid(e.to_string()),
+    }
 }
 
 /// Run `f` on a thread pool of its own whose threads are joined before this returns
@@ -161,10 +167,11 @@ unsafe fn json_call(
 /// On success returns WC_OK and stores in `*json_out` a NUL-terminated UTF-8 string
 /// allocated by the library: release it with wc_string_free (not free()). On error
 /// `*json_out` is set to NULL and the message tells why: NULL csv_path or json_out
-/// (WC_ERR_NULL_POINTER); a string that is not UTF-8, options that are not a JSON
-/// object or hold an unknown key or a wrong type, a bad model_toml, a data file that
-/// cannot be read or parsed, an unknown parameter or effect name, a fit that cannot
-/// be carried out (WC_ERR_INVALID_ARGUMENT).
+/// (WC_ERR_NULL_POINTER); a data file that cannot be read or parsed (WC_ERR_DATA);
+/// a string that is not UTF-8, options that are not a JSON object or hold an unknown
+/// key or a wrong type, a bad model_toml, an unknown parameter or effect name (the
+/// message starts with the key, e.g. "free: unknown parameter 'b9'"), a fit that
+/// cannot be carried out (WC_ERR_INVALID_ARGUMENT).
 ///
 /// The call blocks until the fit is done (typically milliseconds to a second).
 /// Calls on different threads may run at once.
@@ -185,7 +192,7 @@ pub unsafe extern "C" fn wc_fit_json(
             let options = optional_text(options_json, "options_json")?;
             let req = FitRequest::from_json(Path::new(path), options).map_err(request_error)?;
             let out = run_fit(&req).map_err(request_error)?;
-            to_c_json(&fit_document(&req, &out).map_err(request_error)?)
+            to_c_json(&fit_document(&req, &out).map_err(|e| request_error(e.into()))?)
         })
     }
 }
@@ -207,9 +214,9 @@ pub unsafe extern "C" fn wc_fit_json(
 /// On success returns WC_OK and stores in `*json_out` a NUL-terminated UTF-8 string
 /// allocated by the library: release it with wc_string_free. On error `*json_out` is
 /// set to NULL and the message tells why: NULL csv_path or json_out
-/// (WC_ERR_NULL_POINTER); a string that is not UTF-8, a bad model TOML (the message
-/// starts with "model_toml:"), a data file that cannot be read or parsed, a fit that
-/// cannot be carried out (WC_ERR_INVALID_ARGUMENT).
+/// (WC_ERR_NULL_POINTER); a data file that cannot be read or parsed (WC_ERR_DATA);
+/// a string that is not UTF-8, a bad model TOML (the message starts with
+/// "model_toml:"), a fit that cannot be carried out (WC_ERR_INVALID_ARGUMENT).
 ///
 /// The call blocks until the diagnosis is done (about a second: one fit per
 /// candidate, run in parallel on worker threads that the call starts and joins

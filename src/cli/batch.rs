@@ -97,7 +97,8 @@ pub fn run(
             write(&dir.join(name), &(text + "\n"))
         },
         &|| bar.inc(1),
-    )?;
+    )
+    .map_err(|e| e.flag_text())?;
     let secs = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let (csv, js) = summary_paths(dir, shard);

@@ -87,7 +87,7 @@ pub fn run_fit(a: &FitArgs) -> Result<i32, String> {
         batch::single_file_only("--report", a.report.is_some())?;
         return batch::run(BatchKind::Fit, &req, &a.data, &a.batch, a.json);
     }
-    let out = run_fit_request(&req)?;
+    let out = run_fit_request(&req).map_err(|e| e.flag_text())?;
     if let Some(dir) = &a.report {
         let (bp, br) = out
             .baseline
