@@ -4,6 +4,7 @@
 //! Shard I/N holds the work items i with i mod N = I: a balanced split that needs no
 //! coordination, so a scheduler's array index is enough to run one shard.
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 /// Shard `index` of `count`.
@@ -72,6 +73,30 @@ pub fn merge_rows<T>(
         ));
     }
     Ok(rows)
+}
+
+/// A table as shards exchange it: pretty JSON ending in a newline. Floats are written
+/// shortest-round-trip, so reading a table back gives exactly the same numbers.
+pub fn table_to_json<T: Serialize>(t: &T) -> String {
+    let mut s = serde_json::to_string_pretty(t).expect("the table serialises");
+    s.push('\n');
+    s
+}
+
+/// Read a table written by [`table_to_json`] whose `"schema"` must be `schema`;
+/// `what` names the table in messages ("sweep table").
+pub fn table_from_json<T: DeserializeOwned>(
+    s: &str,
+    schema: &str,
+    what: &str,
+) -> Result<T, String> {
+    let v: serde_json::Value = serde_json::from_str(s).map_err(|e| format!("not a {what}: {e}"))?;
+    match v.get("schema").and_then(|x| x.as_str()) {
+        Some(x) if x == schema => {}
+        Some(x) => return Err(format!("schema '{x}', expected '{schema}'")),
+        None => return Err(format!("not a {what}: no \"schema\"")),
+    }
+    serde_json::from_value(v).map_err(|e| format!("not a {what}: {e}"))
 }
 
 #[cfg(test)]

@@ -2,9 +2,11 @@
 //! reported in their rows without stopping the batch, a row equal to the single-file
 //! fit, and shards that merge into exactly the unsharded output.
 
+mod common;
+use common::cli;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use walkcycle::batch::{self, BatchFile, BatchKind, BatchTable};
@@ -287,18 +289,6 @@ fn a_diagnose_batch_names_each_files_hidden_effect_and_merges_exactly() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_walkcycle"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 #[test]
 fn the_cli_runs_a_glob_as_a_batch_and_its_merged_shards_match_byte_for_byte() {
     let dir = scratch("cli");
@@ -384,50 +374,51 @@ fn the_cli_runs_a_glob_as_a_batch_and_its_merged_shards_match_byte_for_byte() {
 #[test]
 fn the_cli_explains_what_a_batch_needs() {
     let dir = scratch("errors");
-    let a = dir.join("a.csv");
-    let b = dir.join("b.csv");
+    let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
     let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
-    let (code, _, err) = cli(&["fit", "--data", a, b]);
-    assert_eq!(code, 2);
-    assert!(err.contains("give --out-dir DIR"), "{err}");
     let out = dir.join("out");
     let out = out.to_str().unwrap();
-    let (code, _, err) = cli(&[
-        "diagnose",
-        "--data",
-        a,
-        b,
-        "--out-dir",
-        out,
-        "--report",
-        "r",
-    ]);
-    assert_eq!(code, 2);
-    assert!(err.contains("--report takes one data file"), "{err}");
     let nothing = dir.join("none-*.csv").display().to_string();
-    let (code, _, err) = cli(&["fit", "--data", &nothing, "--out-dir", out]);
-    assert_eq!(code, 2);
-    assert!(err.contains("matches no file"), "{err}");
-    // A misspelt name stops the batch before the first file (the files do not exist).
-    let (code, _, err) = cli(&[
-        "fit",
-        "--data",
-        a,
-        b,
-        "--out-dir",
-        out,
-        "--add",
-        "knee_viscosty",
-    ]);
-    assert_eq!(code, 2);
-    assert!(err.contains("unknown effect 'knee_viscosty'"), "{err}");
-    let (code, _, err) = cli(&["fit", "--data", a, b, "--out-dir", out, "--free", "b9"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("--free: unknown parameter 'b9'"), "{err}");
+    let batch = |cmd: &'static str, extra: &[&'static str]| -> Vec<String> {
+        [cmd, "--data", a, b, "--out-dir", out]
+            .iter()
+            .chain(extra)
+            .map(|s| s.to_string())
+            .collect()
+    };
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            ["fit", "--data", a, b].map(String::from).to_vec(),
+            "give --out-dir DIR",
+        ),
+        (
+            batch("diagnose", &["--report", "r"]),
+            "--report takes one data file",
+        ),
+        (
+            ["fit", "--data", &nothing, "--out-dir", out]
+                .map(String::from)
+                .to_vec(),
+            "matches no file",
+        ),
+        // A misspelt name stops the batch before the first file (the files do not exist).
+        (
+            batch("fit", &["--add", "knee_viscosty"]),
+            "--add: unknown effect 'knee_viscosty'",
+        ),
+        (
+            batch("fit", &["--free", "b9"]),
+            "--free: unknown parameter 'b9'",
+        ),
+        (batch("fit", &["--shard", "2/2"]), "need 0 <= I < N"),
+    ];
+    for (args, expected) in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = cli(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
     assert!(!dir.join("out/summary.csv").exists());
-    let (code, _, err) = cli(&["fit", "--data", a, b, "--out-dir", out, "--shard", "2/2"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("need 0 <= I < N"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -1,18 +1,7 @@
 //! `walkcycle fit` and `walkcycle shoot` from the command line.
 
-use std::process::Command;
-
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_walkcycle"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::cli;
 
 #[test]
 fn fit_json_has_the_documented_shape_and_the_weight_changes_the_fit() {

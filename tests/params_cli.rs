@@ -1,6 +1,8 @@
 //! Bad parameters and bad command lines give clear messages (and exit code 2).
 
-use std::process::Command;
+mod common;
+use common::cli;
+
 use walkcycle::config::ModelConfig;
 use walkcycle::cycle::{Gait, SimOptions, Simulation};
 use walkcycle::model::Params;
@@ -140,18 +142,6 @@ fn model_file_errors_name_the_file_and_key() {
         )
         .unwrap();
     assert_eq!((ok.params.b3, ok.params.total_mass_kg), (0.5, 80.0));
-}
-
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_walkcycle"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

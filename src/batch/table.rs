@@ -2,7 +2,7 @@
 
 use super::{BatchFile, BatchKind, BatchRow};
 use crate::data::csv_quote;
-use crate::shard::{Shard, merge_rows};
+use crate::shard::{Shard, merge_rows, table_from_json, table_to_json};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -57,17 +57,11 @@ pub fn merge(tables: &[BatchTable]) -> Result<BatchTable, String> {
 }
 
 pub fn to_json(t: &BatchTable) -> String {
-    let mut s = serde_json::to_string_pretty(t).expect("the table serialises");
-    s.push('\n');
-    s
+    table_to_json(t)
 }
 
 pub fn from_json(s: &str) -> Result<BatchTable, String> {
-    let t: BatchTable = serde_json::from_str(s).map_err(|e| format!("not a batch table: {e}"))?;
-    if t.schema != SCHEMA {
-        return Err(format!("schema '{}', expected '{SCHEMA}'", t.schema));
-    }
-    Ok(t)
+    table_from_json(s, SCHEMA, "batch table")
 }
 
 /// The table as CSV: the fixed columns, then `NAME [UNIT]` and `NAME stderr [UNIT]` for

@@ -37,6 +37,23 @@ pub fn write_tables(
     Ok(())
 }
 
+/// Read the tables as one kind, merge them; the merged CSV, JSON and row count.
+fn merge_as<T>(
+    texts: &[(&PathBuf, String, String)],
+    read: fn(&str) -> Result<T, String>,
+    merge: fn(&[T]) -> Result<T, String>,
+    csv: fn(&T) -> String,
+    json: fn(&T) -> String,
+    rows: fn(&T) -> usize,
+) -> Result<(String, String, usize), String> {
+    let tables = texts
+        .iter()
+        .map(|(f, _, s)| read(s).map_err(|e| format!("{}: {e}", f.display())))
+        .collect::<Result<Vec<_>, _>>()?;
+    let t = merge(&tables)?;
+    Ok((csv(&t), json(&t), rows(&t)))
+}
+
 pub fn run(a: &MergeArgs) -> Result<(), String> {
     if a.out_json.is_none() && a.out_csv.is_none() {
         return Err("give --out-json and/or --out-csv".into());
@@ -58,21 +75,24 @@ pub fn run(a: &MergeArgs) -> Result<(), String> {
             texts[0].0.display()
         ));
     }
-    let at = |f: &PathBuf, e: String| format!("{}: {e}", f.display());
     let (csv, json, rows) = if kind == sweep::SCHEMA {
-        let tables = texts
-            .iter()
-            .map(|(f, _, s)| sweep::from_json(s).map_err(|e| at(f, e)))
-            .collect::<Result<Vec<_>, _>>()?;
-        let t = sweep::merge(&tables)?;
-        (sweep::to_csv(&t), sweep::to_json(&t), t.rows.len())
+        merge_as(
+            &texts,
+            sweep::from_json,
+            sweep::merge,
+            sweep::to_csv,
+            sweep::to_json,
+            |t| t.rows.len(),
+        )?
     } else if kind == batch::SCHEMA {
-        let tables = texts
-            .iter()
-            .map(|(f, _, s)| batch::from_json(s).map_err(|e| at(f, e)))
-            .collect::<Result<Vec<_>, _>>()?;
-        let t = batch::merge(&tables)?;
-        (batch::to_csv(&t), batch::to_json(&t), t.rows.len())
+        merge_as(
+            &texts,
+            batch::from_json,
+            batch::merge,
+            batch::to_csv,
+            batch::to_json,
+            |t| t.rows.len(),
+        )?
     } else {
         return Err(format!(
             "{}: schema '{kind}' cannot be merged (allowed: {}, {})",

@@ -7,7 +7,7 @@
 
 use super::{GaitParams, Infeasible, WalkOutcome, WalkSettings, construct_walk};
 use crate::data::csv_quote;
-use crate::shard::{Shard, merge_rows};
+use crate::shard::{Shard, merge_rows, table_from_json, table_to_json};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -183,17 +183,11 @@ pub fn merge(tables: &[SweepTable]) -> Result<SweepTable, String> {
 }
 
 pub fn to_json(t: &SweepTable) -> String {
-    let mut s = serde_json::to_string_pretty(t).expect("the table serialises");
-    s.push('\n');
-    s
+    table_to_json(t)
 }
 
 pub fn from_json(s: &str) -> Result<SweepTable, String> {
-    let t: SweepTable = serde_json::from_str(s).map_err(|e| format!("not a sweep table: {e}"))?;
-    if t.schema != SCHEMA {
-        return Err(format!("schema '{}', expected '{SCHEMA}'", t.schema));
-    }
-    Ok(t)
+    table_from_json(s, SCHEMA, "sweep table")
 }
 
 pub const CSV_HEADER: &str = "index,speed_m_s,step_length_m,swing_fraction,toe_off_angle_rad,\
