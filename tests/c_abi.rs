@@ -1395,13 +1395,14 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
 /// Suppressed: the per-thread record crossbeam-epoch (under rayon) allocates for each
 /// worker thread of a diagnosis. When the thread ends the record is only marked
 /// deleted in a global list, through a tagged pointer, and freed later by another
-/// thread: at exit valgrind sees it as "possibly lost".
+/// thread: at exit valgrind sees it as "possibly lost". The allocating frame is
+/// `Collector::register` or, when not inlined (no LTO), `Local::register`.
 const VALGRIND_SUPPRESSIONS: &str = "{
    crossbeam-epoch-thread-record
    Memcheck:Leak
    match-leak-kinds: possible
    ...
-   fun:*crossbeam_epoch*collector*Collector*register*
+   fun:*crossbeam_epoch*register*
 }
 ";
 

@@ -64,7 +64,11 @@ pub fn expand_inputs(specs: &[String]) -> Result<Vec<PathBuf>, String> {
             let paths =
                 glob::glob(spec).map_err(|e| format!("--data '{spec}': bad pattern: {e}"))?;
             for p in paths {
-                found.push(p.map_err(|e| format!("--data '{spec}': {e}"))?);
+                let p = p.map_err(|e| format!("--data '{spec}': {e}"))?;
+                // A pattern means files; directories it matches are left out.
+                if !p.is_dir() {
+                    found.push(p);
+                }
             }
             if found.is_empty() {
                 return Err(format!("--data '{spec}': the pattern matches no file"));
@@ -91,8 +95,9 @@ pub fn is_batch(specs: &[String]) -> bool {
 }
 
 /// The per-file result names, `<stem>.<suffix>`; stems that occur more than once in
-/// the list get `-<index>` so no result overwrites another. Computed from the whole
-/// list, so every shard names the same file the same way.
+/// the list get `-<index>` so no result overwrites another (and should that still
+/// clash with another file's stem, every file is named `file-<index>`). Computed from
+/// the whole list, so every shard names the same file the same way.
 pub fn result_names(files: &[BatchFile], suffix: &str) -> Vec<String> {
     let stem = |p: &Path| {
         p.file_stem()
@@ -102,7 +107,7 @@ pub fn result_names(files: &[BatchFile], suffix: &str) -> Vec<String> {
     for f in files {
         *counts.entry(stem(Path::new(&f.path))).or_default() += 1;
     }
-    files
+    let names: Vec<String> = files
         .iter()
         .enumerate()
         .map(|(i, f)| {
@@ -113,7 +118,15 @@ pub fn result_names(files: &[BatchFile], suffix: &str) -> Vec<String> {
                 format!("{s}.{suffix}")
             }
         })
-        .collect()
+        .collect();
+    let unique: HashSet<&String> = names.iter().collect();
+    if unique.len() == names.len() {
+        names
+    } else {
+        (0..files.len())
+            .map(|i| format!("file-{i}.{suffix}"))
+            .collect()
+    }
 }
 
 #[cfg(test)]
@@ -151,5 +164,21 @@ mod tests {
             result_names(&files, "fit.json"),
             ["trial-0.fit.json", "trial-1.fit.json", "other.fit.json"]
         );
+        // "a-1" is also the stem a repeated "a" gets: every file by its index instead.
+        let files = ["x/a.csv", "y/a.csv", "a-1.csv"].map(|p| BatchFile::plain(Path::new(p)));
+        assert_eq!(
+            result_names(&files, "fit.json"),
+            ["file-0.fit.json", "file-1.fit.json", "file-2.fit.json"]
+        );
+    }
+
+    #[test]
+    fn a_pattern_leaves_out_directories() {
+        let dir = std::env::temp_dir().join(format!("walkcycle-inputs-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub.csv")).unwrap();
+        std::fs::write(dir.join("a.csv"), "").unwrap();
+        let pattern = dir.join("*.csv").display().to_string();
+        assert_eq!(expand_inputs(&[pattern]).unwrap(), [dir.join("a.csv")]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
