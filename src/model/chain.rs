@@ -166,6 +166,7 @@ fn unit(kind: CoordKind, q: f64) -> Vector2<f64> {
 impl<const N: usize> Chain<N> {
     /// All configuration-dependent terms of the equations of motion in one pass.
     /// Written out over the coefficients (skipping zeros): this is the hot path.
+    #[inline(always)]
     pub fn terms(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Terms<N> {
         let basis = Basis::new(&self.kinds, q);
         let mut dots = [[0.0; N]; N];
