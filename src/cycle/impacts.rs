@@ -113,6 +113,51 @@ pub struct HeelStrike {
     pub impulse: Vec<f64>,
 }
 
+/// The state just before a heel strike with the legs' roles swapped, shared by the
+/// active and the passive maps.
+struct Relabelled {
+    /// Velocity of the striking heel (m/s).
+    heel_velocity: Vector2<f64>,
+    /// (θ*, σ*, φ*) = (σ, θ, θ): the new stance leg is the old swing leg.
+    q_after: Vector3<f64>,
+    qd_relabelled: Vector3<f64>,
+    /// The old stance ankle (now the trailing ankle) with its foot flat: toe d ahead (m).
+    toe: Vector2<f64>,
+    /// The chain with a free base at the striking heel, and its state
+    /// (x_b, y_b, θ*, σ*, φ*) with the base at the origin moving with the heel.
+    chain: Chain<5>,
+    qe: SVector<f64, 5>,
+    qde: SVector<f64, 5>,
+    /// Kinetic energy of that floating chain (J).
+    kinetic_relabelled_j: f64,
+}
+
+fn relabel(walker: &Walker, q: &Vector3<f64>, qd: &Vector3<f64>) -> Relabelled {
+    let kinds = &walker.chain.kinds;
+    let heel = walker.ankle.position(kinds, q);
+    let heel_velocity = walker.ankle.velocity(kinds, q, qd);
+    let q_after = Vector3::new(q[1], q[0], q[0]);
+    let qd_relabelled = Vector3::new(qd[1], qd[0], qd[0]);
+    let toe = -heel + Vector2::new(walker.foot_length_m, 0.0);
+    let base = |q3: &Vector3<f64>, v: Vector2<f64>| {
+        SVector::<f64, 5>::from([v.x, v.y, q3[0], q3[1], q3[2]])
+    };
+    let chain = walker.floating_chain();
+    let qe = base(&q_after, Vector2::zeros());
+    let qde = base(&qd_relabelled, heel_velocity);
+    let kinetic_relabelled_j = chain.kinetic_energy(&qe, &qde);
+    Relabelled {
+        heel_velocity,
+        q_after,
+        qd_relabelled,
+        toe,
+        chain,
+        qe,
+        qde,
+        kinetic_relabelled_j,
+    }
+}
+
 /// Heel strike of the locked swing leg at (q, q̇) (swing coordinates, φ = σ).
 pub fn heel_strike(
     law: ImpactLaw,
@@ -120,20 +165,17 @@ pub fn heel_strike(
     q: &Vector3<f64>,
     qd: &Vector3<f64>,
 ) -> Option<HeelStrike> {
+    let Relabelled {
+        heel_velocity,
+        q_after,
+        qd_relabelled,
+        toe,
+        chain,
+        qe,
+        qde,
+        kinetic_relabelled_j,
+    } = relabel(walker, q, qd);
     let kinds = &walker.chain.kinds;
-    let heel = walker.ankle.position(kinds, q);
-    let heel_velocity = walker.ankle.velocity(kinds, q, qd);
-    let q_after = Vector3::new(q[1], q[0], q[0]);
-    let qd_relabelled = Vector3::new(qd[1], qd[0], qd[0]);
-    // The old stance ankle (now the trailing ankle) with its foot flat: toe d ahead.
-    let toe = -heel + Vector2::new(walker.foot_length_m, 0.0);
-    let base = |qd3: &Vector3<f64>, v: Vector2<f64>| {
-        SVector::<f64, 5>::from([v.x, v.y, qd3[0], qd3[1], qd3[2]])
-    };
-    let chain = walker.floating_chain();
-    let qe = base(&q_after, Vector2::zeros());
-    let qde = base(&qd_relabelled, heel_velocity);
-    let kinetic_relabelled_j = chain.kinetic_energy(&qe, &qde);
     match law {
         ImpactLaw::Physical => {
             let ankle = lift_base(&walker.ankle);
@@ -196,22 +238,16 @@ pub fn heel_strike_passive(
     qd: &Vector3<f64>,
 ) -> Option<HeelStrike> {
     use nalgebra::{Matrix4, SMatrix};
-    let kinds = &walker.chain.kinds;
-    let heel = walker.ankle.position(kinds, q);
-    let heel_velocity = walker.ankle.velocity(kinds, q, qd);
-    let q_after = Vector3::new(q[1], q[0], q[0]);
-    let qd_relabelled = Vector3::new(qd[1], qd[0], qd[0]);
-    let toe = -heel + Vector2::new(walker.foot_length_m, 0.0);
-    let chain = walker.floating_chain();
-    let qe = SVector::<f64, 5>::from([0.0, 0.0, q_after[0], q_after[1], q_after[2]]);
-    let qde = SVector::<f64, 5>::from([
-        heel_velocity.x,
-        heel_velocity.y,
-        qd_relabelled[0],
-        qd_relabelled[1],
-        qd_relabelled[2],
-    ]);
-    let kinetic_relabelled_j = chain.kinetic_energy(&qe, &qde);
+    let Relabelled {
+        heel_velocity,
+        q_after,
+        qd_relabelled,
+        toe,
+        chain,
+        qe,
+        qde,
+        kinetic_relabelled_j,
+    } = relabel(walker, q, qd);
     #[rustfmt::skip]
     let t = SMatrix::<f64, 5, 4>::from_row_slice(&[
         1.0, 0.0, 0.0, 0.0,

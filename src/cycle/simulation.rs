@@ -1,7 +1,7 @@
 //! A running walk: integrates phase by phase, locates events on the dense output,
 //! applies the impact maps and keeps the energy books.
 
-use super::impacts::{ImpactLaw, heel_strike, heel_strike_passive, knee_lock};
+use super::impacts::{HeelStrike, ImpactLaw, heel_strike, heel_strike_passive, knee_lock};
 use super::phase::{
     ConstantTorques, Phase, PhaseSystem, State, SummedTorques, TorqueSource, q_of, qd_of, set_qd,
 };
@@ -827,7 +827,16 @@ impl Simulation {
         Ok(())
     }
 
-    fn push_event(&mut self, kind: EventKind, before: &State, after: &State, detail: String) {
+    /// Record an event; `e_before` is the energy before it, taken by the caller because
+    /// an impact may swap the legs (and so the energy's reference) in between.
+    fn push_event(
+        &mut self,
+        kind: EventKind,
+        before: &State,
+        e_before: f64,
+        after: &State,
+        detail: String,
+    ) {
         let e_after = self.energy(after);
         let (qb, qa) = (q_of(before), q_of(after));
         let (vb, va) = (qd_of(before), qd_of(after));
@@ -840,7 +849,7 @@ impl Simulation {
             q_after_rad: [qa[0], qa[1], qa[2]],
             qdot_before_rad_s: [vb[0], vb[1], vb[2]],
             qdot_after_rad_s: [va[0], va[1], va[2]],
-            energy_before_j: f64::NAN,
+            energy_before_j: e_before,
             energy_after_j: e_after,
             detail,
         });
@@ -864,16 +873,51 @@ impl Simulation {
         let loss = e_before - self.energy(&after);
         self.run.knee_lock_loss_j += loss;
         self.run.open_step.knee_lock_loss_j += loss;
-        self.push_event(EventKind::KneeLock, &before, &after, String::new());
-        self.last_event_mut().energy_before_j = e_before;
+        self.push_event(
+            EventKind::KneeLock,
+            &before,
+            e_before,
+            &after,
+            String::new(),
+        );
         Ok(())
     }
 
-    fn last_event_mut(&mut self) -> &mut Event {
-        self.run
-            .events
-            .last_mut()
-            .expect("an event was just pushed")
+    /// Apply a heel strike's map and swap the legs: the new stance ankle is the old
+    /// heel. Books the energy the relabelling moves (`layout_change_j`) and the energy
+    /// the impact takes (`heel_strike_loss_j`), records the event; returns the state
+    /// after and its energy.
+    fn swap_legs(
+        &mut self,
+        before: &State,
+        e_before: f64,
+        step_length: f64,
+        hs: &HeelStrike,
+        detail: String,
+    ) -> (State, f64) {
+        self.run.origin_x += step_length;
+        self.run.toe = hs.toe;
+        self.run.stance_leg = 1 - self.run.stance_leg;
+        // The striking heel still moves: its kinetic energy is the floating chain's.
+        let e_relabelled = hs.kinetic_relabelled_j
+            + self.walker().chain.potential_energy(&hs.q_after)
+            + self.origin_potential();
+        let mut after = *before;
+        for i in 0..3 {
+            after[i] = hs.q_after[i];
+        }
+        set_qd(&mut after, &hs.qd_after);
+        self.run.y = after;
+        let e_after = self.energy(&after);
+        let layout = e_before - e_relabelled;
+        let loss = e_relabelled - e_after;
+        self.run.layout_change_j += layout;
+        self.run.heel_strike_loss_j += loss;
+        self.run.open_step.layout_change_j += layout;
+        self.run.open_step.heel_strike_loss_j += loss;
+        self.run.heel_strikes += 1;
+        self.push_event(EventKind::HeelStrike, before, e_before, &after, detail);
+        (after, e_after)
     }
 
     fn on_heel_strike(&mut self, extra: Option<&dyn TorqueSource>) -> Result<(), SimError> {
@@ -890,10 +934,10 @@ impl Simulation {
             self.push_event(
                 EventKind::HeelStrike,
                 &before,
+                e_before,
                 &before,
                 "knee flexed: no impact applied".into(),
             );
-            self.last_event_mut().energy_before_j = e_before;
             self.run.end = Some(EndReason::HeelStrikeKneeFlexed {
                 t_s: self.run.t,
                 knee_flexion_deg: flex,
@@ -915,33 +959,8 @@ impl Simulation {
             t_s: self.run.t,
             what: "heel-strike equations are singular".into(),
         })?;
-        // Swap the legs: the new stance ankle is the old heel.
-        self.run.origin_x += step_length;
-        self.run.toe = hs.toe;
-        self.run.stance_leg = 1 - self.run.stance_leg;
         self.run.phase = Phase::DoubleSupport;
-        let mut relabelled = before;
-        for i in 0..3 {
-            relabelled[i] = hs.q_after[i];
-        }
-        set_qd(&mut relabelled, &hs.qd_relabelled);
-        // The striking heel still moves: its kinetic energy is the floating chain's.
-        let e_relabelled = hs.kinetic_relabelled_j
-            + self.walker().chain.potential_energy(&hs.q_after)
-            + self.origin_potential();
-        let mut after = relabelled;
-        set_qd(&mut after, &hs.qd_after);
-        self.run.y = after;
-        let e_after = self.energy(&after);
-        let layout = e_before - e_relabelled;
-        let loss = e_relabelled - e_after;
-        self.run.layout_change_j += layout;
-        self.run.heel_strike_loss_j += loss;
-        self.run.open_step.layout_change_j += layout;
-        self.run.open_step.heel_strike_loss_j += loss;
-        self.run.heel_strikes += 1;
-        self.push_event(EventKind::HeelStrike, &before, &after, String::new());
-        self.last_event_mut().energy_before_j = e_before;
+        self.swap_legs(&before, e_before, step_length, &hs, String::new());
         if self
             .options
             .stop_after_heel_strikes
@@ -997,8 +1016,13 @@ impl Simulation {
                 (after[2] - after[1]).to_degrees()
             ));
         }
-        self.push_event(EventKind::ToeOff, &before, &after, why.to_string());
-        self.last_event_mut().energy_before_j = e_before;
+        self.push_event(
+            EventKind::ToeOff,
+            &before,
+            e_before,
+            &after,
+            why.to_string(),
+        );
         let done = self.closed_step(true);
         self.run.steps.push(done);
         let next = self.run.steps.len();
@@ -1186,33 +1210,13 @@ impl Simulation {
                 t_s: self.run.t,
                 what: "passive heel-strike equations are singular".into(),
             })?;
-        self.run.origin_x += step_length;
-        self.run.toe = hs.toe;
-        self.run.stance_leg = 1 - self.run.stance_leg;
-        let e_relabelled = hs.kinetic_relabelled_j
-            + self.walker().chain.potential_energy(&hs.q_after)
-            + self.origin_potential();
-        let mut after = before;
-        for i in 0..3 {
-            after[i] = hs.q_after[i];
-        }
-        set_qd(&mut after, &hs.qd_after);
-        self.run.y = after;
-        let e_after = self.energy(&after);
-        let layout = e_before - e_relabelled;
-        let loss = e_relabelled - e_after;
-        self.run.layout_change_j += layout;
-        self.run.heel_strike_loss_j += loss;
-        self.run.open_step.layout_change_j += layout;
-        self.run.open_step.heel_strike_loss_j += loss;
-        self.run.heel_strikes += 1;
-        self.push_event(
-            EventKind::HeelStrike,
+        let (after, e_after) = self.swap_legs(
             &before,
-            &after,
+            e_before,
+            step_length,
+            &hs,
             "passive: support moved to the heel, the trailing leg left the floor".into(),
         );
-        self.last_event_mut().energy_before_j = e_before;
         let done = self.closed_step(true);
         self.run.steps.push(done);
         let next = self.run.steps.len();
