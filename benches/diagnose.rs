@@ -3,7 +3,6 @@
 
 use walkcycle::diagnose::diagnose;
 use walkcycle::effects::{ActiveEffect, builtin, builtin_names};
-use walkcycle::fit::Problem;
 use walkcycle::fit::synthetic::Synthesis;
 
 fn main() {
@@ -15,14 +14,7 @@ fn diagnose_all_candidates(bencher: divan::Bencher) {
     let mut s = Synthesis::trial_like();
     s.seed = 3;
     s.effects = vec![ActiveEffect::with_value(builtin("knee_viscosity").unwrap(), 0.8).unwrap()];
-    let data = s.generate().unwrap();
-    let p = Problem::new(
-        data,
-        s.params,
-        s.layout.clone(),
-        s.options,
-        Problem::initial_state_free(s.anchor),
-    );
+    let p = s.baseline_problem().unwrap();
     let candidates: Vec<_> = builtin_names().into_iter().filter_map(builtin).collect();
     bencher.bench(|| divan::black_box(diagnose(&p, &candidates, &|| {}).unwrap().verdict.status));
 }

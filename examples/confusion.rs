@@ -5,21 +5,8 @@
 use std::sync::Arc;
 use walkcycle::diagnose::diagnose;
 use walkcycle::effects::{ActiveEffect, Effect, builtin, builtin_names};
+use walkcycle::fit::Anchor;
 use walkcycle::fit::synthetic::{Noise, Synthesis};
-use walkcycle::fit::{Anchor, Problem};
-
-fn problem_for(s: &Synthesis) -> Option<Problem> {
-    let data = s.generate().ok()?;
-    let mut p = Problem::new(
-        data,
-        s.params,
-        s.layout.clone(),
-        s.options,
-        Problem::initial_state_free(s.anchor),
-    );
-    p.anchor = s.anchor;
-    Some(p)
-}
 
 fn main() {
     let seeds = 4;
@@ -47,7 +34,9 @@ fn main() {
                 };
                 s.effects = vec![ActiveEffect::with_value(e.clone(), v).unwrap()];
             }
-            let Some(p) = problem_for(&s) else { continue };
+            let Ok(p) = s.baseline_problem() else {
+                continue;
+            };
             let d = diagnose(&p, &candidates, &|| {}).unwrap();
             let v = &d.verdict;
             let is = |n: &str| {

@@ -24,19 +24,6 @@ fn calibrate(base: &Synthesis, effect: &Arc<dyn Effect>, target_deg: f64) -> (f6
     (value, target)
 }
 
-fn problem_for(s: &Synthesis) -> Problem {
-    let data = s.generate().unwrap();
-    let mut p = Problem::new(
-        data,
-        s.params,
-        s.layout.clone(),
-        s.options,
-        Problem::initial_state_free(s.anchor),
-    );
-    p.anchor = s.anchor;
-    p
-}
-
 fn all_candidates() -> Vec<Arc<dyn Effect>> {
     builtin_names().into_iter().filter_map(builtin).collect()
 }
@@ -95,7 +82,7 @@ fn every_built_in_effect_is_named_recovered_and_explains_the_data() {
         let (value, target) = calibrate(&s, &effect, 2.0 + 6.0 * rng.uniform());
         s.effects = vec![ActiveEffect::with_value(effect.clone(), value).unwrap()];
         s.seed = 100 + summary.len() as u64;
-        let d = run(&problem_for(&s));
+        let d = run(&s.baseline_problem().unwrap());
         summary.push(format!(
             "{name}: {target:.1}° -> {:?} {:?}",
             d.verdict.effect, d.verdict.ambiguous_with
@@ -116,7 +103,7 @@ fn a_clock_offset_is_found_when_the_toe_off_geometry_fixes_the_time_origin() {
     s.anchor = Anchor::ToeOnFloor;
     let (value, _) = calibrate(&s, &effect, 4.0);
     s.effects = vec![ActiveEffect::with_value(effect, value).unwrap()];
-    let d = run(&problem_for(&s));
+    let d = run(&s.baseline_problem().unwrap());
     check_names(&d, "time_shift", value);
 }
 
@@ -127,7 +114,7 @@ fn data_without_a_hidden_effect_gives_no_missing_effect() {
             seed,
             ..Synthesis::trial_like()
         };
-        let d = run(&problem_for(&s));
+        let d = run(&s.baseline_problem().unwrap());
         assert_eq!(
             d.verdict.status, "no_missing_effect",
             "seed {seed}: {}",
@@ -201,7 +188,7 @@ fn effects_outside_the_library_are_unexplained_not_misnamed() {
         seed: 31,
         ..Synthesis::trial_like()
     };
-    let mut p = problem_for(&s);
+    let mut p = s.baseline_problem().unwrap();
     for (i, t) in p.data.time_s.clone().iter().enumerate() {
         p.data.phi_rad[i] += (3.0f64 * (2.0 * std::f64::consts::PI * 9.0 * t).sin()).to_radians();
     }
@@ -219,7 +206,7 @@ fn effects_outside_the_library_are_unexplained_not_misnamed() {
         ..Synthesis::trial_like()
     };
     s.effects = vec![ActiveEffect::with_value(burst, 30.0).unwrap()];
-    let d = run(&problem_for(&s));
+    let d = run(&s.baseline_problem().unwrap());
     assert_eq!(
         d.verdict.status,
         "unexplained",

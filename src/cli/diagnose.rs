@@ -67,10 +67,7 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
         report::write_diagnosis(dir, &base, &d)?;
     }
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&d).map_err(|e| e.to_string())?
-        );
+        super::print_json(&d)?;
     } else {
         print!("{}", diagnosis_text(&d));
         if let Some(dir) = &a.report {

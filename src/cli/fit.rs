@@ -101,10 +101,7 @@ pub fn run_fit(a: &FitArgs) -> Result<i32, String> {
     }
     if a.json {
         let v = fit_document(&req, &out)?;
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        );
+        super::print_json(&v)?;
         return Ok(0);
     }
     if let Some((_, before)) = &out.baseline {
@@ -262,10 +259,7 @@ pub fn run_shoot(a: &ShootArgs) -> Result<(), String> {
         v["q0_rad"] = json!(q0);
         v["target_rad"] = json!(target);
         v["swing_time_s"] = json!(t);
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        );
+        super::print_json(&v)?;
     } else {
         let d = |v: [f64; 3]| v.map(|x| format!("{:.6}", x.to_degrees())).join(", ");
         println!("toe-off velocities q̇0 = ({}) deg/s", d(rep.qdot0_rad_s));

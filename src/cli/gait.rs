@@ -120,10 +120,7 @@ pub fn run_gait(a: &GaitArgs) -> Result<(), String> {
     let o = construct_walk(&g, &s);
     if a.json {
         let doc = serde_json::json!({ "schema": "walkcycle.gait/1", "outcome": o });
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        super::print_json(&doc)?;
     } else {
         print!("{}", walk_text(&o));
     }
@@ -289,10 +286,7 @@ pub fn run_optimize(a: &OptimizeArgs) -> Result<(), String> {
             "evaluations": r.evaluations,
             "flat_step_length_m": r.flat_step_length_m,
         });
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        super::print_json(&doc)?;
         return Ok(());
     }
     println!(

@@ -217,10 +217,7 @@ pub fn run(a: &Args) -> Result<(), String> {
         walk: walked.as_ref(),
     };
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
-        );
+        super::print_json(&report)?;
     } else {
         print!("{}", text(&report, &w));
     }
@@ -274,13 +271,13 @@ fn text(r: &Report, w: &PassiveWalker) -> String {
                 s.viscous_loss_j,
                 s.layout_change_j
             );
-            let lost = s.impact_loss_j + s.viscous_loss_j + s.layout_change_j;
+            let lost = s.energy_lost_j();
             if lost > 0.0 {
                 let _ = writeln!(
                     o,
                     "  released - lost = {:.2e} J ({:.1e} relative)",
-                    s.potential_released_j - lost,
-                    (s.potential_released_j - lost) / lost
+                    s.released_minus_lost_j(),
+                    s.released_minus_lost_j() / lost
                 );
             }
             let _ = writeln!(o, "Jacobian of P ({}):", lc.jacobian_method);

@@ -59,6 +59,15 @@ enum Command {
     Optimize(gait::OptimizeArgs),
 }
 
+/// Print a JSON document as every `--json` flag does: pretty, one trailing newline.
+fn print_json(v: &impl serde::Serialize) -> Result<(), String> {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(v).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}
+
 /// Run the CLI; returns the process exit code: 0, 1 when files of a batch failed,
 /// 2 on any error.
 pub fn main() -> i32 {

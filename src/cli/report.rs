@@ -38,6 +38,30 @@ fn series(
     }
 }
 
+/// `fit.svg` (model and data) and `residuals.svg` in `dir`, `shade` marking windows.
+fn plot_fit_and_residuals(
+    dir: &Path,
+    fits: &[Series],
+    resid: &[Series],
+    residual_title: &str,
+    shade: &[Window],
+) -> Result<(), String> {
+    plot(
+        &dir.join("fit.svg"),
+        "model and data",
+        "angle [deg]",
+        fits,
+        &[],
+    )?;
+    plot(
+        &dir.join("residuals.svg"),
+        residual_title,
+        "residual [deg]",
+        resid,
+        shade,
+    )
+}
+
 fn plot(
     path: &Path,
     title: &str,
@@ -186,18 +210,11 @@ pub fn write_diagnosis(dir: &Path, base: &Problem, d: &Diagnosis) -> Result<(), 
             WITH,
         ));
     }
-    plot(
-        &dir.join("fit.svg"),
-        "model and data",
-        "angle [deg]",
+    plot_fit_and_residuals(
+        dir,
         &fits,
-        &[],
-    )?;
-    plot(
-        &dir.join("residuals.svg"),
-        "residuals (model − data), worst windows shaded",
-        "residual [deg]",
         &resid,
+        "residuals (model − data), worst windows shaded",
         &d.baseline.worst_windows,
     )?;
     let b = &d.baseline;
@@ -287,20 +304,7 @@ pub fn write_fit(
         residual_series(before, "baseline".into(), BASE),
         residual_series(after, "with effects".into(), WITH),
     ];
-    plot(
-        &dir.join("fit.svg"),
-        "model and data",
-        "angle [deg]",
-        &fits,
-        &[],
-    )?;
-    plot(
-        &dir.join("residuals.svg"),
-        "residuals (model − data)",
-        "residual [deg]",
-        &resid,
-        &[],
-    )?;
+    plot_fit_and_residuals(dir, &fits, &resid, "residuals (model − data)", &[])?;
     let mut body = format!(
         "<p>data: {}</p><table><tr><th></th><th>RMS</th><th>θ</th><th>σ</th><th>φ</th><th>BIC</th></tr>",
         escape(&base.data.path)

@@ -98,10 +98,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), String> {
         warnings: sim.warnings(),
     };
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?
-        );
+        super::print_json(&summary)?;
     } else {
         print!("{}", tables(&summary));
     }

@@ -45,24 +45,27 @@ impl Gait {
         }
     }
 
+    /// The names of the six toe-off values, angles then rates: the contract of every
+    /// boundary (model files, fit parameters, FMU variables).
+    pub const STATE_NAMES: [&'static str; 6] = [
+        "theta0",
+        "sigma0",
+        "phi0",
+        "theta_dot0",
+        "sigma_dot0",
+        "phi_dot0",
+    ];
+
     pub fn validate(&self) -> Result<(), SimError> {
-        let names = [
-            "theta0",
-            "sigma0",
-            "phi0",
-            "theta_dot0",
-            "sigma_dot0",
-            "phi_dot0",
-        ];
         let vals = self.q0_rad.iter().chain(self.qdot0_rad_s.iter());
-        for (name, v) in names.iter().zip(vals) {
+        for (name, v) in Self::STATE_NAMES.iter().zip(vals) {
             if !v.is_finite() {
                 return Err(SimError::Input(format!(
                     "initial state {name} = {v} is not finite"
                 )));
             }
         }
-        for (name, v) in names.iter().zip(self.q0_rad.iter()) {
+        for (name, v) in Self::STATE_NAMES.iter().zip(self.q0_rad.iter()) {
             if v.abs() >= std::f64::consts::FRAC_PI_2 {
                 return Err(SimError::Input(format!(
                     "initial angle {name} = {v} rad is out of range: allowed (-pi/2, pi/2)"

@@ -45,14 +45,8 @@ pub enum Anchor {
     ToeOnFloor,
 }
 
-pub const INITIAL_STATE_NAMES: [&str; 6] = [
-    "theta0",
-    "sigma0",
-    "phi0",
-    "theta_dot0",
-    "sigma_dot0",
-    "phi_dot0",
-];
+/// The toe-off state's names as free parameters.
+pub const INITIAL_STATE_NAMES: [&str; 6] = Gait::STATE_NAMES;
 
 impl FreeParam {
     /// A free parameter by name: a model parameter of the table or an initial-state

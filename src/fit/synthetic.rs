@@ -124,6 +124,20 @@ impl Synthesis {
 }
 
 impl Synthesis {
+    /// The baseline problem for the generated data: the nominal model (no effect),
+    /// the toe-off state free, anchored as the data were made.
+    pub fn baseline_problem(&self) -> Result<Problem, String> {
+        let mut p = Problem::new(
+            self.generate()?,
+            self.params,
+            self.layout.clone(),
+            self.options,
+            Problem::initial_state_free(self.anchor),
+        );
+        p.anchor = self.anchor;
+        Ok(p)
+    }
+
     /// The part of an effect a baseline fit cannot absorb: the largest residual
     /// (degrees) left when the baseline (toe-off state free) is fitted to noiseless
     /// data made with `effect` at `value` (its first parameter). A free toe-off state
@@ -133,15 +147,7 @@ impl Synthesis {
         let mut s = self.clone();
         s.noise_deg = 0.0;
         s.effects = vec![ActiveEffect::with_value(effect.clone(), value).ok()?];
-        let data = s.generate().ok()?;
-        let mut p = Problem::new(
-            data,
-            s.params,
-            s.layout.clone(),
-            s.options,
-            Problem::initial_state_free(s.anchor),
-        );
-        p.anchor = s.anchor;
+        let p = s.baseline_problem().ok()?;
         let r = super::fit(&p, super::Method::LevenbergMarquardt).ok()?;
         Some(
             r.residuals

@@ -534,35 +534,33 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetReal";
-        if let Err(s) = self.check(F, allowed::GET) {
-            return s;
-        }
-        let mut snap = None;
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self
-                .variable(F, *vr, "Real")
-                .and_then(|v| self.read(F, v, &mut snap))
-            {
-                Ok(x) => *o = x,
-                Err(s) => return s,
-            }
-        }
-        Status::Ok
+        self.get_values("fmi2GetReal", "Real", vrs, out, |x| x)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetInteger";
-        if let Err(s) = self.check(F, allowed::GET) {
+        self.get_values("fmi2GetInteger", "Integer", vrs, out, |x| x as i32)
+    }
+
+    /// Read `vrs` of type `kind` into `out`, converted from the f64 every variable is
+    /// held as; one snapshot serves all outputs of the call.
+    fn get_values<T>(
+        &mut self,
+        func: &str,
+        kind: &str,
+        vrs: &[u32],
+        out: &mut [T],
+        convert: impl Fn(f64) -> T,
+    ) -> Status {
+        if let Err(s) = self.check(func, allowed::GET) {
             return s;
         }
         let mut snap = None;
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
             match self
-                .variable(F, *vr, "Integer")
-                .and_then(|v| self.read(F, v, &mut snap))
+                .variable(func, *vr, kind)
+                .and_then(|v| self.read(func, v, &mut snap))
             {
-                Ok(x) => *o = x as i32,
+                Ok(x) => *o = convert(x),
                 Err(s) => return s,
             }
         }

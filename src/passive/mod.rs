@@ -144,6 +144,20 @@ pub struct Stride {
     pub warnings: Vec<String>,
 }
 
+impl Stride {
+    /// Everything the step lost: impacts, viscosity and the relabelling (J).
+    pub fn energy_lost_j(&self) -> f64 {
+        self.impact_loss_j + self.viscous_loss_j + self.layout_change_j
+    }
+
+    /// Potential released minus energy lost (J): zero on a limit cycle, where the
+    /// slope pays for every loss; otherwise the kinetic energy the step gained plus
+    /// its books residual.
+    pub fn released_minus_lost_j(&self) -> f64 {
+        self.potential_released_j - self.energy_lost_j()
+    }
+}
+
 impl PassiveWalker {
     /// A passive walker: the options' passive mode is switched on, and a swing may
     /// last up to 30 √(L/g) (or the options' longer limit) before it counts as "the
