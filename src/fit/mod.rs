@@ -280,7 +280,9 @@ fn at_bound<P: LeastSquares + ?Sized>(problem: &P, x: &[f64]) -> bool {
     problem.free().iter().zip(x).any(|(f, &v)| near_bound(f, v))
 }
 
-/// Central-difference Jacobian of the residuals (degrees per unit).
+/// Central-difference Jacobian of the residuals (degrees per unit), for the
+/// standard errors: at the problem's own tolerance (the looser one of LM's
+/// Jacobians moves the standard errors of a pulse near the knee-lock by up to 3x).
 pub fn jacobian(problem: &Problem, x: &[f64]) -> Result<DMatrix<f64>, ProblemError> {
     let n = x.len();
     let m = 3 * problem.samples();

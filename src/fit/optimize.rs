@@ -21,6 +21,17 @@ pub trait LeastSquares {
     fn try_residuals(&self, x: &[f64]) -> Option<Vec<f64>>;
     /// What the running fit spent, once that is more than its budget.
     fn exhausted(&self) -> Option<BudgetExhausted>;
+    /// The residuals at `x` as a finite-difference Jacobian's columns take them: by
+    /// default [`try_residuals`](Self::try_residuals).
+    fn try_jacobian_residuals(&self, x: &[f64]) -> Option<Vec<f64>> {
+        self.try_residuals(x)
+    }
+    /// Whether [`try_jacobian_residuals`](Self::try_jacobian_residuals) simulates
+    /// otherwise than [`try_residuals`](Self::try_residuals) (the columns then
+    /// difference against residuals of their own kind at the point itself).
+    fn jacobian_residuals_differ(&self) -> bool {
+        false
+    }
 }
 
 impl LeastSquares for Problem {
@@ -36,6 +47,56 @@ impl LeastSquares for Problem {
     fn exhausted(&self) -> Option<BudgetExhausted> {
         Problem::exhausted(self)
     }
+    fn try_jacobian_residuals(&self, x: &[f64]) -> Option<Vec<f64>> {
+        self.jacobian_residuals(x).ok()
+    }
+    fn jacobian_residuals_differ(&self) -> bool {
+        self.jacobian_options() != self.options
+    }
+}
+
+/// The finite-difference step of each free parameter at `x`.
+pub(crate) fn difference_steps(free: &[FreeParam], x: &[f64]) -> Vec<f64> {
+    free.iter()
+        .zip(x)
+        .map(|(f, &v)| 1e-6 * f.scale.max(v.abs()))
+        .collect()
+}
+
+/// Forward-difference Jacobian columns at `x` with `steps` (residual units per unit
+/// of each parameter; backward where a step would cross the upper bound) for the columns
+/// `wanted` asks for, from the residuals `simulate` gives; `at_x`: those at `x`
+/// if they are known.
+pub(crate) fn forward_columns<E>(
+    free: &[FreeParam],
+    simulate: impl Fn(&[f64]) -> Result<Vec<f64>, E>,
+    x: &[f64],
+    steps: &[f64],
+    at_x: Option<&[f64]>,
+    wanted: &[bool],
+) -> Result<Vec<Option<Vec<f64>>>, E> {
+    let base = match at_x {
+        Some(r) => r.to_vec(),
+        None => simulate(x)?,
+    };
+    let mut columns = Vec::with_capacity(x.len());
+    for (i, f) in free.iter().enumerate() {
+        if !wanted[i] {
+            columns.push(None);
+            continue;
+        }
+        let mut h = steps[i];
+        if x[i] > f.upper - h {
+            h = -h;
+        }
+        let mut xh = x.to_vec();
+        xh[i] += h;
+        let r = simulate(&xh)?;
+        columns.push(Some(
+            r.iter().zip(&base).map(|(a, b)| (a - b) / h).collect(),
+        ));
+    }
+    Ok(columns)
 }
 
 pub struct Outcome {
@@ -53,7 +114,16 @@ struct Lm<'a, P: ?Sized> {
     pars: Vec<MPPar>,
     config: MPConfig,
     evaluations: usize,
+    /// The last few points evaluated and their residuals: LM asks for a Jacobian
+    /// where it has already evaluated the residuals.
+    recent: Vec<(Vec<f64>, Vec<f64>)>,
+    /// Each parameter's difference step, from the start (as MPFIT's fixed steps).
+    steps: Vec<f64>,
 }
+
+/// How many of the last evaluations [`Lm`] keeps (a Jacobian is taken at the last
+/// accepted point, at most a few rejected trial points back).
+const RECENT_EVALUATIONS: usize = 4;
 
 impl<P: LeastSquares + ?Sized> MPFitter for Lm<'_, P> {
     fn eval(&mut self, params: &[f64], deviates: &mut [f64]) -> MPResult<()> {
@@ -65,7 +135,48 @@ impl<P: LeastSquares + ?Sized> MPFitter for Lm<'_, P> {
             Some(r) => deviates.copy_from_slice(&r),
             None => deviates.fill(FAILED_RESIDUAL_DEG),
         }
+        if self.recent.len() == RECENT_EVALUATIONS {
+            self.recent.remove(0);
+        }
+        self.recent.push((params.to_vec(), deviates.to_vec()));
         if deviates.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(MPError::Eval)
+        }
+    }
+    /// The Jacobian by forward differences, as MPFIT's own would be, but with the
+    /// problem's Jacobian residuals (looser simulations).
+    fn jacobian(
+        &mut self,
+        params: &[f64],
+        deviates: &mut [f64],
+        derivs: &mut [Option<Vec<f64>>],
+    ) -> MPResult<()> {
+        match self.recent.iter().rev().find(|(x, _)| x == params) {
+            Some((_, r)) => deviates.copy_from_slice(r),
+            None => self.eval(params, deviates)?,
+        }
+        let problem = self.problem;
+        let differ = problem.jacobian_residuals_differ();
+        let wanted: Vec<bool> = derivs.iter().map(Option::is_some).collect();
+        let at_x = (!differ).then_some(&*deviates);
+        let m = problem.residual_count();
+        let simulate = |x: &[f64]| match problem.exhausted() {
+            Some(_) => Err(MPError::Eval),
+            None => Ok(problem
+                .try_jacobian_residuals(x)
+                .unwrap_or_else(|| vec![FAILED_RESIDUAL_DEG; m])),
+        };
+        let columns =
+            forward_columns(problem.free(), simulate, params, &self.steps, at_x, &wanted)?;
+        self.evaluations += usize::from(differ) + wanted.iter().filter(|w| **w).count();
+        for (d, c) in derivs.iter_mut().zip(columns) {
+            if let (Some(d), Some(c)) = (d, c) {
+                d.copy_from_slice(&c);
+            }
+        }
+        if derivs.iter().flatten().flatten().all(|v| v.is_finite()) {
             Ok(())
         } else {
             Err(MPError::Eval)
@@ -93,16 +204,15 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         .free()
         .iter()
         .zip(x0)
-        .map(|(f, &v)| {
+        .map(|(f, _)| {
             let mut p = MPPar::default();
             p.limited_low = f.lower.is_finite();
             p.limit_low = f.lower;
             p.limited_up = f.upper.is_finite();
             p.limit_up = f.upper;
-            // Forward differences: half the evaluations of central ones per Jacobian;
-            // the standard errors still come from a central-difference Jacobian.
-            p.side = MPSide::Auto;
-            p.step = 1e-6 * f.scale.max(v.abs());
+            // Forward differences (`Lm::jacobian`): half the evaluations of central
+            // ones per Jacobian.
+            p.side = MPSide::User;
             p
         })
         .collect();
@@ -115,6 +225,8 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         pars,
         config,
         evaluations: 0,
+        recent: Vec::new(),
+        steps: difference_steps(problem.free(), x0),
     };
     let mut x: Vec<f64> = x0
         .iter()

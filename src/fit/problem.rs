@@ -12,6 +12,13 @@ use crate::model::walker::{BodyPlan, Layout};
 use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
+/// The integrator's relative tolerance for the simulations behind finite-difference
+/// Jacobian columns (unless the problem's own is looser). A column is the difference
+/// of two simulations at the same tolerance, whose integration errors nearly cancel:
+/// at 1e-8 the fitted values agree with columns at the default 1e-10 to about 1e-6
+/// of their standard errors, and each simulation takes 2.5x less time.
+pub const JACOBIAN_RTOL: f64 = 1e-8;
+
 /// One free parameter of a fit.
 #[derive(Debug, Clone)]
 pub struct FreeParam {
@@ -286,8 +293,25 @@ impl Problem {
     /// Simulate the swing over exactly the data's time span (the swing runs on past
     /// any floor contact) and sample it at the data's times.
     pub fn curves(&self, x: &[f64]) -> Result<Curves, ProblemError> {
-        let trial = self.apply(x)?;
+        self.curves_with(x, self.options)
+    }
+
+    /// The simulation options of a finite-difference Jacobian's columns: the
+    /// problem's, with the integrator's tolerances no tighter than
+    /// [`JACOBIAN_RTOL`] (the ratio of absolute to relative tolerance kept).
+    pub fn jacobian_options(&self) -> SimOptions {
         let mut opts = self.options;
+        let s = &mut opts.stepper;
+        if s.rtol < JACOBIAN_RTOL {
+            s.atol *= JACOBIAN_RTOL / s.rtol;
+            s.rtol = JACOBIAN_RTOL;
+        }
+        opts
+    }
+
+    fn curves_with(&self, x: &[f64], options: SimOptions) -> Result<Curves, ProblemError> {
+        let trial = self.apply(x)?;
+        let mut opts = options;
         opts.ignore_heel_strike = true;
         let mut sim = Simulation::from_model(trial.model(), trial.gait, opts)?;
         let torques = EffectTorques {
@@ -386,10 +410,20 @@ impl Problem {
 
     /// Model minus data for every sample of θ, then σ, then φ (degrees).
     pub fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, ProblemError> {
+        self.residuals_with(x, self.options)
+    }
+
+    /// The residuals as a Jacobian's differences take them: simulated with
+    /// [`jacobian_options`](Self::jacobian_options).
+    pub fn jacobian_residuals(&self, x: &[f64]) -> Result<Vec<f64>, ProblemError> {
+        self.residuals_with(x, self.jacobian_options())
+    }
+
+    fn residuals_with(&self, x: &[f64], options: SimOptions) -> Result<Vec<f64>, ProblemError> {
         if let Some(m) = &self.meter {
             m.charge()?;
         }
-        let c = self.curves(x)?;
+        let c = self.curves_with(x, options)?;
         let d = [
             &self.data.theta_rad,
             &self.data.sigma_rad,
