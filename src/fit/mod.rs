@@ -252,9 +252,19 @@ pub(crate) fn optimise<P: LeastSquares + ?Sized>(
                 let mut evaluations = best.evaluations;
                 let mut best_cost = cost(problem, &best.x);
                 let pinned_at = best.x.clone();
-                for from in [x0.clone(), best.x.clone()] {
-                    let start = off_the_bounds(problem, &from, &pinned_at);
-                    let restarted = levenberg_marquardt(problem, &start, 200);
+                let starts = [x0.clone(), best.x.clone()]
+                    .map(|from| off_the_bounds(problem, &from, &pinned_at));
+                // LM started from the start point usually ends next to it (the bound
+                // held): two starts within a finite-difference step of each other
+                // are one start to LM, run once.
+                let steps = optimize::difference_steps(problem.free(), &starts[0]);
+                let one_start = starts[0]
+                    .iter()
+                    .zip(&starts[1])
+                    .zip(&steps)
+                    .all(|((a, b), h)| (a - b).abs() <= *h);
+                for start in &starts[..if one_start { 1 } else { 2 }] {
+                    let restarted = levenberg_marquardt(problem, start, 200);
                     evaluations += restarted.evaluations;
                     let c = cost(problem, &restarted.x);
                     if c < best_cost {

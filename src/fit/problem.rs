@@ -323,7 +323,9 @@ impl Problem {
         let mut out: Curves = [Vec::new(), Vec::new(), Vec::new()];
         for &t in &self.data.time_s {
             sim.advance_to_with(t - t0 + obs.time_shift_s, extra)?;
-            let q = sim.snapshot().q_rad;
+            // The state's angles, not a snapshot's: a snapshot also computes the
+            // energies and the points of the walker (a tenth of a diagnosis).
+            let q = sim.state();
             for c in 0..3 {
                 out[c].push(q[c] + obs.offset_rad[c]);
             }
