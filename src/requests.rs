@@ -183,13 +183,9 @@ pub fn parse_added_mass(spec: &str) -> Result<AddedMass, AddedMassError> {
     Ok(a)
 }
 
-/// The keys of a fit's options JSON.
-const FIT_KEYS: &[&str] = &[
-    "free",
-    "method",
+/// The options JSON keys that fits and diagnoses share.
+const SHARED_KEYS: &[&str] = &[
     "added_mass",
-    "add",
-    "fix_initial_state",
     "anchor_toe_off",
     "model_toml",
     "thesis_erratum",
@@ -198,21 +194,12 @@ const FIT_KEYS: &[&str] = &[
     "max_seconds",
 ];
 
-/// The keys of a diagnosis's options JSON (what is free and added is the diagnosis's
-/// own business).
-const DIAGNOSIS_KEYS: &[&str] = &[
-    "added_mass",
-    "anchor_toe_off",
-    "model_toml",
-    "thesis_erratum",
-    "accept_implausible",
-    "time_offset_s",
-    "max_seconds",
-    "noise_deg",
-    "filtered",
-    "stepwise",
-    "max_effects",
-];
+/// The keys only a fit's options JSON has.
+const FIT_KEYS: &[&str] = &["free", "method", "add", "fix_initial_state"];
+
+/// The keys only a diagnosis's options JSON has (what is free and added is the
+/// diagnosis's own business).
+const DIAGNOSIS_KEYS: &[&str] = &["noise_deg", "filtered", "stepwise", "max_effects"];
 
 /// A model file's text handed over by a program (the C ABI's `model_toml`). The
 /// thesis's errata are not taken from it: a program asks for them explicitly, with
@@ -284,7 +271,8 @@ impl FitRequest {
     /// `{"free": ["b3"], "method": "lm", "added_mass": ["shank:1lb@ankle"],
     ///   "add": ["knee_viscosity"], "fix_initial_state": false, "model_toml": "..."}`.
     pub fn from_json(data: &Path, options_json: Option<&str>) -> Result<Self, RequestError> {
-        Self::from_json_keys(data, options_json, FIT_KEYS).map_err(RequestError::invalid)
+        Self::from_json_keys(data, options_json, &[FIT_KEYS, SHARED_KEYS])
+            .map_err(RequestError::invalid)
     }
 
     /// A diagnosis request from a JSON object of options: only the keys that apply to
@@ -294,13 +282,14 @@ impl FitRequest {
         data: &Path,
         options_json: Option<&str>,
     ) -> Result<Self, RequestError> {
-        Self::from_json_keys(data, options_json, DIAGNOSIS_KEYS).map_err(RequestError::invalid)
+        Self::from_json_keys(data, options_json, &[SHARED_KEYS, DIAGNOSIS_KEYS])
+            .map_err(RequestError::invalid)
     }
 
     fn from_json_keys(
         data: &Path,
         options_json: Option<&str>,
-        known: &[&str],
+        known: &[&[&str]],
     ) -> Result<Self, String> {
         let v: Value = match options_json {
             Some(t) if !t.trim().is_empty() => {
@@ -323,6 +312,7 @@ impl FitRequest {
                 Some(_) => Err(format!("options JSON: {key} must be an array of strings")),
             }
         };
+        let known = known.concat();
         if let Some(k) = obj.keys().find(|k| !known.contains(&k.as_str())) {
             return Err(format!(
                 "options JSON: unknown key '{k}' (known: {})",

@@ -1,8 +1,8 @@
 //! `walkcycle diagnose`, `walkcycle generate`, and `--add` for `walkcycle fit`.
 
-use super::args::{CheckArgs, ErratumArgs, ModelArgs};
-use super::batch::{self, BatchArgs};
-use super::fit::request;
+use super::args::ModelArgs;
+use super::batch;
+use super::fit::FitInput;
 use super::report;
 use crate::batch::BatchKind;
 use crate::data::write_measurement_csv;
@@ -25,23 +25,7 @@ use std::path::{Path, PathBuf};
     walkcycle diagnose --data 'cohort/*.csv' --out-dir diagnoses/ --shard 2/8   # one of 8 machines")]
 pub struct DiagnoseArgs {
     #[command(flatten)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    pub errata: ErratumArgs,
-    /// Joint-angle CSV to diagnose. Several files or quoted glob patterns run as a
-    /// batch (see --out-dir). A whole trial (OpenSim .mot/.sto) runs its swings as a
-    /// batch (see --leg, --swing, --grf) and prints the summary across swings.
-    #[arg(long, value_name = "FILE", num_args = 1.., required_unless_present = "trials")]
-    pub data: Vec<String>,
-    #[command(flatten)]
-    pub batch: BatchArgs,
-    #[command(flatten)]
-    pub trial: super::swings::TrialArgs,
-    #[command(flatten)]
-    pub check: CheckArgs,
-    /// Known added point masses, as for `walkcycle fit`.
-    #[arg(long = "added-mass", value_name = "SPEC")]
-    pub added_mass: Vec<String>,
+    pub input: FitInput,
     /// Tie the toe-off state to the toe on the floor at the toe-off angle (fixes the
     /// time origin; needed to detect a clock offset).
     #[arg(long)]
@@ -73,15 +57,9 @@ pub struct DiagnoseArgs {
 }
 
 pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
-    let batch = a.batch.wanted(&a.data);
-    let data = if batch {
-        PathBuf::new()
-    } else {
-        PathBuf::from(&a.data[0])
-    };
-    let mut req = request(&a.model, &a.errata, &data, &[], false, &a.added_mass)?;
+    let input = &a.input;
+    let mut req = input.request()?;
     req.anchor_toe_off = a.anchor_toe_off;
-    a.check.apply(&mut req)?;
     // Before the trial route: every swing of a trial is diagnosed with them.
     req.diagnosis = DiagnoseOptions {
         noise_deg: a
@@ -96,21 +74,21 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
             (false, _) => None,
         },
     };
-    if let Some((files, options)) = super::swings::trial_files(&a.data, &a.trial)? {
+    if let Some((files, options)) = input.trial_swings()? {
         batch::single_file_only("--report", a.report.is_some())?;
         req.trial = options;
         return batch::run_files(
             BatchKind::Diagnose,
             &req,
             &files,
-            &a.batch,
+            &input.batch,
             a.json,
             "swings",
         );
     }
-    if batch {
+    if input.is_batch() {
         batch::single_file_only("--report", a.report.is_some())?;
-        return batch::run(BatchKind::Diagnose, &req, &a.data, &a.batch, a.json);
+        return batch::run(BatchKind::Diagnose, &req, &input.data, &input.batch, a.json);
     }
     let n = req.model.effects().candidates().len()
         * req.diagnosis.stepwise_max_effects.map_or(1, |k| k + 1);

@@ -10,7 +10,6 @@ use crate::requests::{FitRequest, fit_document, run_fit as run_fit_request};
 use clap::Args;
 use serde_json::json;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -24,20 +23,7 @@ use std::path::PathBuf;
     walkcycle fit --joint --data data/c3d/Vicon_analysis.c3d --leg both --free M2_frac,M3_frac")]
 pub struct FitArgs {
     #[command(flatten)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    pub errata: ErratumArgs,
-    /// Joint-angle CSV: time_s and theta/sigma/phi in _deg or _rad. Several files or
-    /// quoted glob patterns run as a batch (see --out-dir). A whole trial (OpenSim
-    /// .mot/.sto) runs its swings as a batch (see --leg, --swing, --grf).
-    #[arg(long, value_name = "FILE", num_args = 1.., required_unless_present = "trials")]
-    pub data: Vec<String>,
-    #[command(flatten)]
-    pub batch: BatchArgs,
-    #[command(flatten)]
-    pub trial: super::swings::TrialArgs,
-    #[command(flatten)]
-    pub check: CheckArgs,
+    pub input: FitInput,
     /// Model parameters to fit besides the toe-off state, comma-separated (e.g. b3,M3_frac).
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub free: Vec<String>,
@@ -47,11 +33,6 @@ pub struct FitArgs {
     /// Optimiser: `lm` (bounded Levenberg–Marquardt, default) or `simplex` (Nelder–Mead).
     #[arg(long, default_value = "lm", value_name = "METHOD")]
     pub method: String,
-    /// A known added point mass: SEGMENT:MASS@POSITION[:LEG], e.g. shank:0.4536kg@ankle,
-    /// shank:1lb@0.1, thigh:1lb@0.9. MASS in kg or lb; POSITION a fraction of the segment
-    /// from its proximal joint, or ankle / knee / hip; LEG right (the swing leg, default) or left.
-    #[arg(long = "added-mass", value_name = "SPEC")]
-    pub added_mass: Vec<String>,
     /// Add physical effects and show the error before → after (comma-separated or
     /// repeated, e.g. --add segment_inertia,hip_pulse to reproduce a step of
     /// `walkcycle diagnose --stepwise`; built-in names as in `walkcycle diagnose`, or a
@@ -78,52 +59,78 @@ pub struct FitArgs {
     pub report: Option<PathBuf>,
 }
 
-/// The request behind `fit` and `diagnose`.
-pub fn request(
-    model: &ModelArgs,
-    errata: &ErratumArgs,
-    data: &Path,
-    free: &[String],
-    fix_initial: bool,
-    added: &[String],
-) -> Result<FitRequest, String> {
-    let mut r = FitRequest::new(model.resolve_with_errata(errata)?, data.to_path_buf());
-    r.free = free.to_vec();
-    r.fix_initial_state = fix_initial;
-    r.added_mass = added.to_vec();
-    Ok(r)
+/// What `fit` and `diagnose` read: the model, the measured swings, their checks.
+#[derive(Args, Debug)]
+pub struct FitInput {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub errata: ErratumArgs,
+    /// Joint-angle CSV (time_s and theta/sigma/phi in _deg or _rad) or a whole trial
+    /// (OpenSim .mot/.sto/.trc, C3D) whose swings run as a batch (see --leg, --swing,
+    /// --grf). Several files or quoted glob patterns run as a batch (see --out-dir).
+    #[arg(long, value_name = "FILE", num_args = 1.., required_unless_present = "trials")]
+    pub data: Vec<String>,
+    #[command(flatten)]
+    pub batch: BatchArgs,
+    #[command(flatten)]
+    pub trial: super::swings::TrialArgs,
+    #[command(flatten)]
+    pub check: CheckArgs,
+    /// A known added point mass: SEGMENT:MASS@POSITION[:LEG], e.g. shank:0.4536kg@ankle,
+    /// shank:1lb@0.1, thigh:1lb@0.9. MASS in kg or lb; POSITION a fraction of the segment
+    /// from its proximal joint, or ankle / knee / hip; LEG right (the swing leg, default) or left.
+    #[arg(long = "added-mass", value_name = "SPEC")]
+    pub added_mass: Vec<String>,
+}
+
+impl FitInput {
+    /// Several files (or a glob) run as a batch.
+    pub fn is_batch(&self) -> bool {
+        self.batch.wanted(&self.data)
+    }
+
+    /// The request over these inputs: the one file's path, or none for a batch.
+    pub fn request(&self) -> Result<FitRequest, String> {
+        let data = if self.is_batch() {
+            PathBuf::new()
+        } else {
+            PathBuf::from(&self.data[0])
+        };
+        let mut r = FitRequest::new(self.model.resolve_with_errata(&self.errata)?, data);
+        r.added_mass = self.added_mass.clone();
+        self.check.apply(&mut r)?;
+        Ok(r)
+    }
+
+    /// A trial's swings as batch files, when the one input is a trial.
+    pub fn trial_swings(
+        &self,
+    ) -> Result<Option<(Vec<crate::batch::BatchFile>, crate::data::TrialOptions)>, String> {
+        super::swings::trial_files(&self.data, &self.trial)
+    }
 }
 
 pub fn run_fit(a: &FitArgs) -> Result<i32, String> {
-    let data = if a.batch.wanted(&a.data) {
-        PathBuf::new()
-    } else {
-        PathBuf::from(&a.data[0])
-    };
-    let mut req = request(
-        &a.model,
-        &a.errata,
-        &data,
-        &a.free,
-        a.fix_initial_state,
-        &a.added_mass,
-    )?;
+    let input = &a.input;
+    let mut req = input.request()?;
+    req.free = a.free.clone();
+    req.fix_initial_state = a.fix_initial_state;
     req.method = Method::parse(&a.method).map_err(|e| format!("--method: {e}"))?;
     req.add = a.add.clone();
-    a.check.apply(&mut req)?;
     if a.joint {
         return super::joint::run(a, req);
     }
-    if let Some((files, options)) = super::swings::trial_files(&a.data, &a.trial)? {
+    if let Some((files, options)) = input.trial_swings()? {
         batch::single_file_only("--out", a.out.is_some())?;
         batch::single_file_only("--report", a.report.is_some())?;
         req.trial = options;
-        return batch::run_files(BatchKind::Fit, &req, &files, &a.batch, a.json, "swings");
+        return batch::run_files(BatchKind::Fit, &req, &files, &input.batch, a.json, "swings");
     }
-    if a.batch.wanted(&a.data) {
+    if input.is_batch() {
         batch::single_file_only("--out", a.out.is_some())?;
         batch::single_file_only("--report", a.report.is_some())?;
-        return batch::run(BatchKind::Fit, &req, &a.data, &a.batch, a.json);
+        return batch::run(BatchKind::Fit, &req, &input.data, &input.batch, a.json);
     }
     let out = run_fit_request(&req).map_err(|e| e.flag_text())?;
     if let Some(dir) = &a.report {

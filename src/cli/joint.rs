@@ -19,8 +19,8 @@ pub fn run(a: &FitArgs, mut template: FitRequest) -> Result<i32, String> {
         ("--out", a.out.is_some()),
         ("--report", a.report.is_some()),
         ("--add", !a.add.is_empty()),
-        ("--out-dir", a.batch.out_dir.is_some()),
-        ("--shard", a.batch.shard.is_some()),
+        ("--out-dir", a.input.batch.out_dir.is_some()),
+        ("--shard", a.input.batch.shard.is_some()),
     ] {
         if given {
             return Err(format!(
@@ -29,13 +29,13 @@ pub fn run(a: &FitArgs, mut template: FitRequest) -> Result<i32, String> {
         }
     }
     let mut files: Vec<BatchFile> = Vec::new();
-    let paths = if a.data.is_empty() {
+    let paths = if a.input.data.is_empty() {
         Vec::new()
     } else {
-        expand_inputs(&a.data)?
+        expand_inputs(&a.input.data)?
     };
     for path in paths {
-        match trial_files(&[path.display().to_string()], &a.trial)? {
+        match trial_files(&[path.display().to_string()], &a.input.trial)? {
             Some((swings, options)) => {
                 template.trial = options;
                 files.extend(swings);
@@ -43,7 +43,7 @@ pub fn run(a: &FitArgs, mut template: FitRequest) -> Result<i32, String> {
             None => files.push(BatchFile::plain(&path)),
         }
     }
-    if let Some(list) = &a.batch.trials {
+    if let Some(list) = &a.input.batch.trials {
         files.extend(trial_list(list).map_err(|e| format!("--trials: {e}"))?);
     }
     let problems = files

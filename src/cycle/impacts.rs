@@ -135,6 +135,21 @@ struct Relabelled {
     kinetic_relabelled_j: f64,
 }
 
+impl Relabelled {
+    /// The impact's outcome: these velocities after it, with this impulse.
+    fn strike(self, qd_after: Vector3<f64>, impulse: Vec<f64>) -> HeelStrike {
+        HeelStrike {
+            q_after: self.q_after,
+            qd_relabelled: self.qd_relabelled,
+            qd_after,
+            heel_velocity: self.heel_velocity,
+            toe: self.toe,
+            kinetic_relabelled_j: self.kinetic_relabelled_j,
+            impulse,
+        }
+    }
+}
+
 fn relabel(walker: &Walker, q: &Vector3<f64>, qd: &Vector3<f64>) -> Relabelled {
     let kinds = &walker.chain.kinds;
     let heel = walker.ankle.position(kinds, q);
@@ -168,56 +183,35 @@ pub fn heel_strike(
     q: &Vector3<f64>,
     qd: &Vector3<f64>,
 ) -> Option<HeelStrike> {
-    let Relabelled {
-        heel_velocity,
-        q_after,
-        qd_relabelled,
-        toe,
-        chain,
-        qe,
-        qde,
-        kinetic_relabelled_j,
-    } = relabel(walker, q, qd);
+    let r = relabel(walker, q, qd);
+    let (chain, qe, qde) = (&r.chain, &r.qe, &r.qde);
     let kinds = &walker.chain.kinds;
     match law {
         ImpactLaw::Physical => {
             let ankle = lift_base(&walker.ankle);
-            let r = ankle.position(&chain.kinds, &qe) - toe;
-            let foot_row = ankle.jacobian(&chain.kinds, &qe).transpose() * r / walker.foot_length_m;
+            let arm = ankle.position(&chain.kinds, qe) - r.toe;
+            let foot_row =
+                ankle.jacobian(&chain.kinds, qe).transpose() * arm / walker.foot_length_m;
             let mut rows = vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
             rows.extend(foot_row.iter());
             let j3 = DMatrix::from_row_slice(3, 5, &rows);
-            let imp = plastic_impact(&chain, &qe, &qde, &j3)?;
-            Some(HeelStrike {
-                q_after,
-                qd_relabelled,
-                qd_after: Vector3::new(imp.qd_after[2], imp.qd_after[3], imp.qd_after[4]),
-                heel_velocity,
-                toe,
-                kinetic_relabelled_j,
-                impulse: imp.impulse,
-            })
+            let imp = plastic_impact(chain, qe, qde, &j3)?;
+            let qd_after = Vector3::new(imp.qd_after[2], imp.qd_after[3], imp.qd_after[4]);
+            Some(r.strike(qd_after, imp.impulse))
         }
         ImpactLaw::Thesis => {
             // Thesis 6.3: V = (θ̇*, σ̇*, φ̇*, α̇*) projected (Euclidean) onto the subspace
             // orthogonal to the two toe-velocity constraint vectors, at α* = 0.
-            let ja = walker.ankle.jacobian(kinds, &q_after);
+            let ja = walker.ankle.jacobian(kinds, &r.q_after);
             let d = walker.foot_length_m;
             let v1 = Vector4::new(ja[(0, 0)], ja[(0, 1)], ja[(0, 2)], 0.0);
             let v2 = Vector4::new(ja[(1, 0)], ja[(1, 1)], ja[(1, 2)], -d);
             let u1 = v1.normalize();
             let u2 = (v2 - v2.dot(&u1) * u1).normalize();
-            let v = Vector4::new(qd_relabelled[0], qd_relabelled[1], qd_relabelled[2], 0.0);
+            let qdr = &r.qd_relabelled;
+            let v = Vector4::new(qdr[0], qdr[1], qdr[2], 0.0);
             let vp = v - v.dot(&u1) * u1 - v.dot(&u2) * u2;
-            Some(HeelStrike {
-                q_after,
-                qd_relabelled,
-                qd_after: Vector3::new(vp[0], vp[1], vp[2]),
-                heel_velocity,
-                toe,
-                kinetic_relabelled_j,
-                impulse: Vec::new(),
-            })
+            Some(r.strike(Vector3::new(vp[0], vp[1], vp[2]), Vec::new()))
         }
     }
 }
@@ -241,16 +235,8 @@ pub fn heel_strike_passive(
     qd: &Vector3<f64>,
 ) -> Option<HeelStrike> {
     use nalgebra::{Matrix4, SMatrix};
-    let Relabelled {
-        heel_velocity,
-        q_after,
-        qd_relabelled,
-        toe,
-        chain,
-        qe,
-        qde,
-        kinetic_relabelled_j,
-    } = relabel(walker, q, qd);
+    let r = relabel(walker, q, qd);
+    let (chain, qe, qde) = (&r.chain, &r.qe, &r.qde);
     #[rustfmt::skip]
     let t = SMatrix::<f64, 5, 4>::from_row_slice(&[
         1.0, 0.0, 0.0, 0.0,
@@ -259,13 +245,13 @@ pub fn heel_strike_passive(
         0.0, 0.0, 0.0, 1.0,
         0.0, 0.0, 0.0, 1.0,
     ]);
-    let m4: Matrix4<f64> = t.transpose() * chain.mass_matrix(&qe) * t;
-    let r = nalgebra::Vector4::new(qde[0], qde[1], qde[2], qde[3]);
+    let m4: Matrix4<f64> = t.transpose() * chain.mass_matrix(qe) * t;
+    let r_before = nalgebra::Vector4::new(qde[0], qde[1], qde[2], qde[3]);
     // The heel's impulse acts on (x_b, y_b) only, so the momenta conjugate to θ* and
     // σ* = φ* are conserved, and J q̇⁺ = 0 pins the heel: with r⁺ = (0, 0, ω),
     // M_ωω ω = (M r⁻)_ω. This 2×2 solve stays well conditioned when a foot's mass is
     // tiny (M⁻¹ of the floating chain would carry 1/m). Then Λ = (M (r⁺ − r⁻))_(x,y).
-    let p = m4 * r;
+    let p = m4 * r_before;
     let (a, b, d) = (m4[(2, 2)], m4[(2, 3)], m4[(3, 3)]);
     let det = a * d - b * b;
     if !(det > 0.0 && det.is_finite()) {
@@ -274,18 +260,11 @@ pub fn heel_strike_passive(
     let w0 = (d * p[2] - b * p[3]) / det;
     let w1 = (a * p[3] - b * p[2]) / det;
     let r_after = nalgebra::Vector4::new(0.0, 0.0, w0, w1);
-    let dp = m4 * (r_after - r);
+    let dp = m4 * (r_after - r_before);
     let lambda = nalgebra::Vector2::new(dp[0], dp[1]);
     if !r_after.iter().all(|v| v.is_finite()) {
         return None;
     }
-    Some(HeelStrike {
-        q_after,
-        qd_relabelled,
-        qd_after: Vector3::new(r_after[2], r_after[3], r_after[3]),
-        heel_velocity,
-        toe,
-        kinetic_relabelled_j,
-        impulse: vec![lambda[0], lambda[1]],
-    })
+    let qd_after = Vector3::new(r_after[2], r_after[3], r_after[3]);
+    Some(r.strike(qd_after, vec![lambda[0], lambda[1]]))
 }

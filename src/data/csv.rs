@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use super::error::DataError;
+use super::error::{DataError, check_cell_count};
 use super::plausibility::{MAX_DATA_ROWS, read_capped};
 
 /// The fewest data rows a measurement file may have.
@@ -249,25 +249,7 @@ pub fn parse_measurement_csv(text: &str, path_label: &str) -> Result<Measurement
     for (index, line) in lines[skip + 1..=last].iter().enumerate() {
         let line_no = index + header_line + 1;
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cells.len() < header.len() {
-            return Err(DataError::MissingCell {
-                path: path.to_string(),
-                line: line_no,
-                column: header[cells.len()].to_string(),
-                found: cells.len(),
-                expected: header.len(),
-            });
-        }
-        if cells.len() > header.len() {
-            return Err(DataError::ExtraCell {
-                path: path.to_string(),
-                line: line_no,
-                text: cells[header.len()].to_string(),
-                last_column: header[header.len() - 1].to_string(),
-                found: cells.len(),
-                expected: header.len(),
-            });
-        }
+        check_cell_count(path, line_no, &cells, &header)?;
         for &(col, channel, unit) in &order {
             let text = cells[col];
             let column = header[col];

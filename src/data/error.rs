@@ -59,32 +59,9 @@ pub enum DataError {
         expected: String,
     },
 
-    /// A data row has fewer cells than the header has columns.
-    #[error(
-        "{path}: line {line}, column '{column}': missing cell (the row has {found} cells, \
-         the header names {expected} columns)"
-    )]
-    MissingCell {
-        path: String,
-        line: usize,
-        column: String,
-        found: usize,
-        expected: usize,
-    },
-
-    /// A data row has more cells than the header has columns.
-    #[error(
-        "{path}: line {line}: extra cell '{text}' after column '{last_column}' (the row has \
-         {found} cells, the header names {expected} columns)"
-    )]
-    ExtraCell {
-        path: String,
-        line: usize,
-        text: String,
-        last_column: String,
-        found: usize,
-        expected: usize,
-    },
+    /// A data row has fewer or more cells than the header has columns.
+    #[error(transparent)]
+    Cells(#[from] CellCountError),
 
     /// A cell is empty (or only whitespace).
     #[error("{path}: line {line}, column '{column}': empty cell")]
@@ -162,4 +139,64 @@ pub enum DataError {
     /// A time offset that is not finite or makes a time stamp overflow.
     #[error("{path}: time offset {offset_s} s does not give finite time stamps")]
     BadTimeOffset { path: String, offset_s: f64 },
+}
+
+/// A data row whose cell count differs from its header's column count; shared by the
+/// delimited-text readers (the project's CSV, OpenSim Storage/Motion).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CellCountError {
+    #[error(
+        "{path}: line {line}, column '{column}': missing cell (the row has {found} cells, \
+         the header names {expected} columns)"
+    )]
+    Missing {
+        path: String,
+        line: usize,
+        column: String,
+        found: usize,
+        expected: usize,
+    },
+
+    #[error(
+        "{path}: line {line}: extra cell '{text}' after column '{last_column}' (the row has \
+         {found} cells, the header names {expected} columns)"
+    )]
+    Extra {
+        path: String,
+        line: usize,
+        text: String,
+        last_column: String,
+        found: usize,
+        expected: usize,
+    },
+}
+
+/// The row's cells against the header's columns: as many, or which one is missing or extra.
+pub fn check_cell_count<S: AsRef<str>>(
+    path: &str,
+    line: usize,
+    cells: &[&str],
+    header: &[S],
+) -> Result<(), CellCountError> {
+    let (found, expected) = (cells.len(), header.len());
+    if found < expected {
+        return Err(CellCountError::Missing {
+            path: path.to_string(),
+            line,
+            column: header[found].as_ref().to_string(),
+            found,
+            expected,
+        });
+    }
+    if found > expected {
+        return Err(CellCountError::Extra {
+            path: path.to_string(),
+            line,
+            text: cells[expected].to_string(),
+            last_column: header.last().map_or("", |c| c.as_ref()).to_string(),
+            found,
+            expected,
+        });
+    }
+    Ok(())
 }

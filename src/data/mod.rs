@@ -53,7 +53,7 @@ pub use csv::{
 pub use dispatch::{
     CutTrial, TrialError, TrialOptions, is_trial_path, read_swings, read_trial, trial_format,
 };
-pub use error::DataError;
+pub use error::{CellCountError, DataError};
 pub use plausibility::{
     Implausibility, ImplausibleData, MAX_DATA_ROWS, MAX_FILE_BYTES, PlausibilityWarning, Rules,
 };

@@ -15,6 +15,8 @@ use std::path::Path;
 
 use thiserror::Error;
 
+use super::error::{CellCountError, check_cell_count};
+
 /// Why a Storage/Motion file was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum StorageError {
@@ -69,29 +71,8 @@ pub enum StorageError {
         second: usize,
     },
 
-    #[error(
-        "{path}: line {line}, column '{column}': missing cell (the row has {found} cells, \
-         the labels name {expected} columns)"
-    )]
-    MissingCell {
-        path: String,
-        line: usize,
-        column: String,
-        found: usize,
-        expected: usize,
-    },
-
-    #[error(
-        "{path}: line {line}: extra cell '{text}' (the row has {found} cells, the labels \
-         name {expected} columns)"
-    )]
-    ExtraCell {
-        path: String,
-        line: usize,
-        text: String,
-        found: usize,
-        expected: usize,
-    },
+    #[error(transparent)]
+    Cells(#[from] CellCountError),
 
     #[error("{path}: line {line}, column '{column}': '{text}' is not a number")]
     NotANumber {
@@ -277,24 +258,7 @@ pub fn parse_storage(text: &str, path: &str) -> Result<Storage, StorageError> {
     for (k, line) in data_lines[..last.map_or(0, |l| l + 1)].iter().enumerate() {
         let line_no = label_no + 1 + k;
         let cells: Vec<&str> = line.split_whitespace().collect();
-        if cells.len() < labels.len() {
-            return Err(StorageError::MissingCell {
-                path: path.to_string(),
-                line: line_no,
-                column: labels[cells.len()].clone(),
-                found: cells.len(),
-                expected: labels.len(),
-            });
-        }
-        if cells.len() > labels.len() {
-            return Err(StorageError::ExtraCell {
-                path: path.to_string(),
-                line: line_no,
-                text: cells[labels.len()].to_string(),
-                found: cells.len(),
-                expected: labels.len(),
-            });
-        }
+        check_cell_count(path, line_no, &cells, &labels)?;
         for (j, cell) in cells.iter().enumerate() {
             let value: f64 = cell.parse().map_err(|_| StorageError::NotANumber {
                 path: path.to_string(),
@@ -387,7 +351,7 @@ mod tests {
             ),
             (
                 "endheader\ntime a b\n0 1\n",
-                "f.mot: line 3, column 'b': missing cell (the row has 2 cells, the labels name 3 columns)",
+                "f.mot: line 3, column 'b': missing cell (the row has 2 cells, the header names 3 columns)",
             ),
             (
                 "inDegrees=maybe\nendheader\ntime a\n0 1\n",

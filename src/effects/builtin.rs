@@ -6,7 +6,8 @@ use crate::model::walker::{AddedMass, Leg, Segment};
 use nalgebra::Vector3;
 use std::sync::Arc;
 
-fn param(
+/// A free effect parameter whose plausible range is its bounds.
+pub(super) fn param(
     name: &str,
     unit: &'static str,
     lower: f64,

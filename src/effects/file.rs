@@ -13,7 +13,7 @@
 //! `plausible` (optional, default the bounds) is the range a human body makes
 //! plausible: a fit outside it is flagged.
 
-use super::{Effect, EffectParam, ExpressionEffect, builtin, builtin_names};
+use super::{Effect, ExpressionEffect, builtin, builtin_names};
 use std::sync::Arc;
 
 /// Effects named or defined by a model file.
@@ -116,17 +116,11 @@ pub fn parse(table: &toml::Table) -> Result<EffectsConfig, String> {
                             format!("[effects.{key}.params] {name}.plausible must be [low, high]")
                         })?,
                 };
-                params.push(EffectParam {
-                    name: name.clone(),
-                    unit,
-                    lower,
-                    upper,
-                    off,
-                    start,
-                    scale,
-                    free: true,
-                    plausible,
-                });
+                let [lo, hi] = plausible;
+                params.push(
+                    super::builtin::param(name, unit, lower, upper, off, start, scale)
+                        .plausible(lo, hi),
+                );
             }
         }
         for k in t.keys() {
