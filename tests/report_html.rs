@@ -72,6 +72,22 @@ fn the_demo_report_has_no_broken_link_and_reads_at_a_glance() {
     let fit = std::fs::read_to_string(dir.join("fit/index.html")).unwrap();
     assert!(fit.contains("effects added: knee_viscosity"), "{fit}");
     assert!(fit.contains("knee_viscosity.b3_extra"));
+    // The real trial's swing follows the loop to its end: the stepwise path is drawn.
+    let trial_page = dir.join("trial/index.html");
+    let trial = std::fs::read_to_string(&trial_page).unwrap();
+    let refs = references(&trial);
+    for svg in [
+        "error_falls.svg",
+        "residuals_steps.svg",
+        "stick_figures.svg",
+    ] {
+        assert!(refs.iter().any(|r| r == svg), "trial: {svg} in {refs:?}");
+    }
+    assert_references_resolve(&trial_page, &refs);
+    assert!(
+        trial.contains("subject01_walk_IK"),
+        "trial: the data file by name"
+    );
 }
 
 /// `walkcycle simulate --gait walk --steps 4 FLAG PATH`, which must succeed.

@@ -3,7 +3,7 @@
 use super::report;
 use crate::cycle::{EndReason, EventKind, Gait, SimOptions, Simulation};
 use crate::data::{parse_measurement_csv, write_measurement_csv};
-use crate::diagnose::diagnose;
+use crate::diagnose::{DiagnoseOptions, diagnose_with, stepwise};
 use crate::effects::{ActiveEffect, builtin, builtin_names};
 use crate::fit::synthetic::Synthesis;
 use crate::fit::with_effect;
@@ -98,7 +98,7 @@ pub fn run(a: &DemoArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot write {}: {e}", data_path.display()))?;
     let mut data = data;
     data.path = "hidden_effect.csv".to_string();
-    let (base, d) = diagnose_all(data, syn.params)?;
+    let (base, d) = diagnose_all(data, syn.params, &DiagnoseOptions::default())?;
     println!(
         "   baseline RMS {:.2}° against {:.2}° of noise; residuals {}; worst: {} {:.3}–{:.3} s ({})",
         d.baseline.rms_deg,
@@ -176,6 +176,7 @@ pub fn run(a: &DemoArgs) -> Result<(), String> {
 fn diagnose_all(
     data: crate::data::Measurement,
     params: Params,
+    options: &DiagnoseOptions,
 ) -> Result<(Problem, crate::diagnose::Diagnosis), String> {
     let base = Problem::new(
         data,
@@ -185,7 +186,7 @@ fn diagnose_all(
         Problem::initial_state_free(Default::default()),
     );
     let candidates: Vec<_> = builtin_names().into_iter().filter_map(builtin).collect();
-    let d = diagnose(&base, &candidates, &|| {}).map_err(|e| e.to_string())?;
+    let d = diagnose_with(&base, &candidates, options, &|| {}).map_err(|e| e.to_string())?;
     Ok((base, d))
 }
 
@@ -193,7 +194,7 @@ const OPENSIM_IK: &str = include_str!("../../data/opensim/subject01/subject01_wa
 const OPENSIM_GRF: &str = include_str!("../../data/opensim/subject01/subject01_walk_grf.mot");
 
 /// Step 5: a real trial, OpenSim's Gait10dof18musc example: its events from the force
-/// plates, its swings, the diagnosis of the first.
+/// plates, its swings, the stepwise diagnosis of the first.
 fn real_trial(report_dir: &std::path::Path) -> Result<(), String> {
     use crate::data::events::detect_events;
     use crate::data::opensim::{CoordinateColumns, coordinates_trial, grf_plates, leg_name};
@@ -241,19 +242,39 @@ fn real_trial(report_dir: &std::path::Path) -> Result<(), String> {
         .find(|s| s.complete())
         .ok_or("the example trial has a complete swing")?;
     let m = swing_measurement(&trial, first).map_err(|e| e.to_string())?;
-    let (base, d) = diagnose_all(m, Params::default())?;
+    // Inverse-kinematics angles are filtered: the floor is the marker-angle default,
+    // and the loop runs stepwise, as `diagnose --stepwise` does.
+    let options = DiagnoseOptions {
+        filtered: true,
+        stepwise_max_effects: Some(stepwise::DEFAULT_MAX_EFFECTS),
+        ..DiagnoseOptions::default()
+    };
+    let (base, d) = diagnose_all(m, Params::default(), &options)?;
     println!(
-        "   swing {}: baseline RMS {:.2}°; closest candidate {} ({:.2}°); verdict: {}",
-        first.number,
-        d.baseline.rms_deg,
-        d.candidates.first().map_or("-", |c| c.effect.as_str()),
-        d.candidates
-            .first()
-            .map_or(d.baseline.rms_deg, |c| c.rms_deg),
-        d.verdict.status
+        "   swing {}: baseline RMS {:.2}°; single-step verdict: {}",
+        first.number, d.baseline.rms_deg, d.verdict.status
     );
+    if let Some(path) = &d.stepwise {
+        for step in &path.path {
+            let taken = match &step.replaces {
+                Some(old) => format!("{} in place of {old}", step.effect),
+                None => step.effect.clone(),
+            };
+            println!(
+                "   + {taken:<18} RMS {:.2}° → {:.2}° (ΔBIC {:.0})",
+                step.rms_deg_before, step.rms_deg_after, step.delta_bic
+            );
+        }
+        println!(
+            "   final model: {}; RMS {:.2}° against a floor of {:.2}°, {}",
+            path.final_effects.join(" + "),
+            path.final_rms_deg,
+            d.floor_deg,
+            d.floor_source
+        );
+    }
     println!(
-        "   (every swing: walkcycle diagnose --data {ik_path} --grf data/opensim/subject01/subject01_walk_grf.mot)"
+        "   (every swing: walkcycle diagnose --stepwise --filtered --data {ik_path} --grf data/opensim/subject01/subject01_walk_grf.mot)"
     );
     report::write_diagnosis(&report_dir.join("trial"), &base, &d, &[])
 }
