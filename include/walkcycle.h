@@ -627,6 +627,36 @@ int wc_model_get_param(const struct WcModel *model, const char *name, double *ou
 int wc_model_set_state(struct WcModel *model, const double *q, const double *qdot);
 
 /**
+ * Build the model from a model file (TOML) read with the command line's parser:
+ * `[params]`, `[gait]`, `[options]`, `[thesis]` and `[layout]` (bodies as data: a
+ * segmented stance leg, a hip mass, explicit leg bodies, a kneeless walker), each
+ * starting from its default as `walkcycle simulate --model PATH` does. The walk
+ * restarts at t = 0 from the file's toe-off state (the built-in walk when it has no
+ * `[gait]`); the torque callback is kept. Later wc_model_set_param,
+ * wc_model_set_state and wc_model_set_option calls change the loaded model and
+ * keep its layout and bodies.
+ *
+ * Errors: NULL model or path (WC_ERR_NULL_POINTER); a file that cannot be read, is
+ * not TOML, has an unknown section or key, a value out of range or effects (which
+ * the C ABI does not run: use the torque callback) (WC_ERR_INVALID_ARGUMENT, the
+ * message names the file, the line or the key and what is allowed). On error the
+ * model is unchanged.
+ *
+ * # Safety
+ * `model` is NULL or a live handle; `path` is NULL or a NUL-terminated string.
+ */
+int wc_model_load_model_file(struct WcModel *model, const char *path);
+
+/**
+ * As wc_model_load_model_file, with the model file's text itself (`toml`, UTF-8);
+ * messages name it "model text".
+ *
+ * # Safety
+ * `model` is NULL or a live handle; `toml` is NULL or a NUL-terminated string.
+ */
+int wc_model_load_model_toml(struct WcModel *model, const char *toml);
+
+/**
  * Set a simulation option by name, both as text; the walk restarts at t = 0 from
  * its toe-off state (like wc_model_set_param). Options:
  *

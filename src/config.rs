@@ -207,6 +207,24 @@ impl ModelConfig {
         }
     }
 
+    /// Check that the model has no effects, for a boundary that runs the walker
+    /// without them (the C ABI and the FMU take extra joint torques from their own
+    /// callback or inputs); `origin` names the file.
+    pub fn without_effects(self, origin: &str) -> Result<Self, ConfigError> {
+        let effects = self.effects();
+        if effects.add.is_empty() {
+            return Ok(self);
+        }
+        Err(ConfigError {
+            origin: origin.to_string(),
+            message: format!(
+                "effects ({}) cannot be run here: only [params], [gait], [options], [thesis] \
+                 and [layout] are taken; simulate effects with `walkcycle simulate --model`",
+                effects.add.join(", ")
+            ),
+        })
+    }
+
     /// The effects the model file names or defines.
     pub fn effects(&self) -> crate::effects::file::EffectsConfig {
         crate::effects::file::parse(&self.effects_toml).expect("checked when the file was read")

@@ -491,6 +491,8 @@ fn model_description_is_generated_from_the_variable_table() {
                     v.name
                 );
             }
+            // A String parameter starts empty (no model file); others have none.
+            None if v.ty == VarType::String => assert_eq!(attr(&ty.2, "start"), Some("")),
             None => assert_eq!(
                 attr(&ty.2, "start"),
                 None,
@@ -1554,4 +1556,269 @@ fn a_torque_that_drives_the_leg_out_of_its_anatomical_range_gives_a_warning() {
             .any(|m| m.status == fmi2Warning && m.text.contains("anatomical range")),
         "a warning says the leg left its human range: {m:?}"
     );
+}
+
+// ---- a walker built as data: the model file through the FMU and the C ABI ------------------
+
+/// The stance leg in segments and a lighter upper body at the hip (tests/data/models).
+const WALKER: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/models/segmented-walker.toml"
+);
+
+impl Fmu {
+    fn set_string(&self, name: &str, value: &str) -> fmi2Status {
+        let text = CString::new(value).unwrap();
+        let ptrs = [text.as_ptr()];
+        unsafe { fmi2SetString(self.c, [vr(name)].as_ptr(), 1, ptrs.as_ptr()) }
+    }
+
+    fn get_string(&self, name: &str) -> String {
+        let mut out = [std::ptr::null(); 1];
+        let s = unsafe { fmi2GetString(self.c, [vr(name)].as_ptr(), 1, out.as_mut_ptr()) };
+        assert_eq!(s, fmi2OK, "{:?}", self.messages());
+        unsafe { CStr::from_ptr(out[0]) }
+            .to_str()
+            .unwrap()
+            .to_string()
+    }
+
+    /// Instantiated → initialised at t = 0 with the model file `path`.
+    fn with_model_file(path: &str) -> Fmu {
+        let f = Fmu::new();
+        assert_eq!(f.setup(0.0, None), fmi2OK);
+        assert_eq!(
+            f.set_string("model_file", path),
+            fmi2OK,
+            "{:?}",
+            f.messages()
+        );
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, fmi2OK);
+        assert_eq!(
+            unsafe { fmi2ExitInitializationMode(f.c) },
+            fmi2OK,
+            "{:?}",
+            f.messages()
+        );
+        f
+    }
+}
+
+fn capi_message() -> String {
+    unsafe { CStr::from_ptr(walkcycle::capi::wc_last_error_message()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn a_walker_built_as_data_walks_the_same_through_the_rust_api_the_c_abi_and_the_fmu() {
+    use walkcycle::capi::*;
+    // The Rust API: the model the file describes, as `walkcycle simulate --model`.
+    let cfg = walkcycle::config::ModelConfig::read(std::path::Path::new(WALKER)).unwrap();
+    assert_ne!(cfg.model(), walkcycle::model::Model::default());
+    let mut sim = Simulation::from_model(cfg.model(), cfg.gait, cfg.options).unwrap();
+    let mut plain =
+        Simulation::new(Params::default(), Gait::default(), SimOptions::default()).unwrap();
+    // The FMU: the String parameter model_file.
+    let f = Fmu::with_model_file(WALKER);
+    assert_eq!(f.get_string("model_file"), WALKER);
+    // The C ABI: the same file loaded into a new model.
+    let m = wc_model_new();
+    let path = CString::new(WALKER).unwrap();
+    assert_eq!(
+        unsafe { wc_model_load_model_file(m, path.as_ptr()) },
+        WC_OK,
+        "{}",
+        capi_message()
+    );
+    let h = 1e-3;
+    let rows = run(&f, h, 2000);
+    let reals = real_outputs();
+    let at = |name: &str| reals.iter().position(|&v| v == vr(name)).unwrap();
+    let (theta, sigma, phi, lost) = (at("theta"), at("sigma"), at("phi"), at("energy_lost"));
+    for (k, (t, r, _)) in rows.iter().enumerate() {
+        sim.advance_to(*t).unwrap();
+        if k > 0 {
+            assert_eq!(
+                unsafe { wc_model_advance(m, h) },
+                WC_OK,
+                "{}",
+                capi_message()
+            );
+        }
+        let s = sim.snapshot();
+        let mut c = WcState::default();
+        assert_eq!(unsafe { wc_model_get_state(m, &mut c) }, WC_OK);
+        // FMU: bit for bit (the same times); C ABI: its clock sums the steps.
+        assert_eq!([r[theta], r[sigma], r[phi]], s.q_rad, "t = {t}");
+        for i in 0..3 {
+            assert!(
+                (c.q[i] - s.q_rad[i]).abs() < 1e-9,
+                "t = {t}: {:?} {:?}",
+                c.q,
+                s.q_rad
+            );
+        }
+        // One energy_lost: the library's, the FMU output's and the C ABI's.
+        assert_eq!(r[lost], s.energy_lost_j(), "t = {t}");
+        assert!((c.energy_lost - s.energy_lost_j()).abs() < 1e-9, "t = {t}");
+    }
+    let lost_end = rows.last().unwrap().1[lost];
+    assert!(
+        lost_end > 1.0,
+        "2 s of walking dissipate energy: {lost_end} J"
+    );
+    // The file changes the walk: the first heel strike moves by milliseconds.
+    plain.advance_to(2.0).unwrap();
+    let heel = |events: &[walkcycle::cycle::Event]| {
+        events
+            .iter()
+            .find(|e| e.kind == EventKind::HeelStrike)
+            .unwrap()
+            .t_s
+    };
+    let (with, without) = (heel(sim.events()), heel(plain.events()));
+    assert!(
+        (with - without).abs() > 5e-3,
+        "heel strikes at {with} and {without} s"
+    );
+    unsafe { wc_model_free(m) };
+}
+
+fn bad_model_file(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("walkcycle-fmi2-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn a_bad_model_file_is_refused_naming_the_file_and_what_is_wrong() {
+    use walkcycle::capi::*;
+    let cases = [
+        ("missing.toml", None, vec!["missing.toml", "cannot read"]),
+        (
+            "key.toml",
+            Some("[layout]\nstance = \"segments\"\nhip_mass = 1.0\n"),
+            vec!["key.toml", "[layout] unknown key 'hip_mass'", "hip_mass_kg"],
+        ),
+        (
+            "syntax.toml",
+            Some("[params]\nM_T = 70.0\nb3 = \n"),
+            vec!["syntax.toml", "line 3"],
+        ),
+        (
+            "range.toml",
+            Some("[params]\nM_T = -70.0\n"),
+            vec!["range.toml", "M_T", "-70"],
+        ),
+        (
+            "effects.toml",
+            Some("[params]\nknee_viscosity.b3_extra = 0.5\n"),
+            vec!["effects.toml", "knee_viscosity", "cannot be run here"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let path = match text {
+            Some(t) => bad_model_file(name, t),
+            None => std::env::temp_dir()
+                .join("walkcycle-no-such-directory")
+                .join(name)
+                .to_str()
+                .unwrap()
+                .to_string(),
+        };
+        // The FMU: fmi2Error from fmi2SetString, the configuration unchanged.
+        let f = Fmu::new();
+        assert_eq!(f.set_string("model_file", &path), fmi2Error, "{name}");
+        let mut all = needles.clone();
+        all.push("fmi2SetString");
+        f.assert_error(&all);
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, fmi2OK);
+        assert_eq!(f.get_string("model_file"), "", "{name}");
+        assert_eq!(
+            unsafe { fmi2ExitInitializationMode(f.c) },
+            fmi2OK,
+            "the defaults walk"
+        );
+        // The C ABI: WC_ERR_INVALID_ARGUMENT, the model unchanged.
+        let m = wc_model_new();
+        let p = CString::new(path.clone()).unwrap();
+        let before = {
+            let mut s = WcState::default();
+            unsafe { wc_model_get_state(m, &mut s) };
+            s
+        };
+        assert_eq!(
+            unsafe { wc_model_load_model_file(m, p.as_ptr()) },
+            WC_ERR_INVALID_ARGUMENT,
+            "{name}"
+        );
+        let msg = capi_message();
+        for n in &needles {
+            assert!(msg.contains(n), "{name}: {msg:?} lacks {n:?}");
+        }
+        let mut after = WcState::default();
+        assert_eq!(unsafe { wc_model_get_state(m, &mut after) }, WC_OK);
+        assert_eq!(before, after, "{name}: the model is unchanged");
+        unsafe { wc_model_free(m) };
+    }
+    // The text itself through the C ABI: named "model text".
+    let m = wc_model_new();
+    let text = CString::new("[layout]\nstance = \"stacked\"\n").unwrap();
+    assert_eq!(
+        unsafe { wc_model_load_model_toml(m, text.as_ptr()) },
+        WC_ERR_INVALID_ARGUMENT
+    );
+    let msg = capi_message();
+    assert!(
+        msg.contains("model text") && msg.contains("\"lumped\" or \"segments\""),
+        "{msg}"
+    );
+    unsafe { wc_model_free(m) };
+}
+
+#[test]
+fn variables_set_explicitly_win_over_the_model_file_whichever_comes_first() {
+    let file = bad_model_file(
+        "b3.toml",
+        "[params]\nb3 = 0.05\nb2 = 0.04\n[layout]\nstance = \"segments\"\n",
+    );
+    let get = |f: &Fmu, n: &str| f.get_real(&[vr(n)])[0];
+    // Before: b3 set, then the file.
+    let f = Fmu::new();
+    assert_eq!(f.set_real(&[vr("b3")], &[0.02]), fmi2OK);
+    assert_eq!(
+        f.set_string("model_file", &file),
+        fmi2OK,
+        "{:?}",
+        f.messages()
+    );
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, fmi2OK);
+    assert_eq!((get(&f, "b3"), get(&f, "b2")), (0.02, 0.04));
+    // After: the file, then b3.
+    let g = Fmu::new();
+    assert_eq!(g.set_string("model_file", &file), fmi2OK);
+    assert_eq!(g.set_real(&[vr("b3")], &[0.02]), fmi2OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(g.c) }, fmi2OK);
+    assert_eq!((get(&g, "b3"), get(&g, "b2")), (0.02, 0.04));
+    // Both walk the file's layout: the same as the library's model.
+    for x in [&f, &g] {
+        assert_eq!(unsafe { fmi2ExitInitializationMode(x.c) }, fmi2OK);
+        assert_eq!(x.step(0.0, 0.3), fmi2OK);
+    }
+    let mut cfg = walkcycle::config::ModelConfig::read(std::path::Path::new(&file)).unwrap();
+    cfg.params.set("b3", 0.02).unwrap();
+    let mut sim = Simulation::from_model(cfg.model(), cfg.gait, cfg.options).unwrap();
+    sim.advance_to(0.3).unwrap();
+    assert_eq!(get(&f, "theta"), sim.snapshot().q_rad[0]);
+    assert_eq!(get(&g, "theta"), sim.snapshot().q_rad[0]);
+    // The empty string goes back to no model file (the explicit b3 stays).
+    let h = Fmu::new();
+    assert_eq!(h.set_real(&[vr("b3")], &[0.02]), fmi2OK);
+    assert_eq!(h.set_string("model_file", &file), fmi2OK);
+    assert_eq!(h.set_string("model_file", ""), fmi2OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(h.c) }, fmi2OK);
+    assert_eq!((get(&h, "b3"), get(&h, "b2")), (0.02, Params::default().b2));
 }

@@ -259,7 +259,7 @@ fn mutated_csv_files_end_in_an_error_or_a_finite_fit_within_the_budget() {
 /// A valid serialized state of the built-in walk, 0.2 s in.
 fn saved_state() -> Vec<u8> {
     let config = Config::default();
-    let mut sim = Simulation::new(config.params, config.gait, config.options).unwrap();
+    let mut sim = Simulation::new(config.model.params, config.gait, config.options).unwrap();
     sim.advance_to(0.2).unwrap();
     FmuState {
         layer: Layer {

@@ -24,9 +24,10 @@ pub use json::{wc_diagnose_json, wc_fit_json, wc_inverse_dynamics_json, wc_strin
 pub use model::{
     WcModel, wc_model_advance, wc_model_clone, wc_model_event_count, wc_model_free,
     wc_model_get_event, wc_model_get_param, wc_model_get_state, wc_model_get_step_record,
-    wc_model_get_thesis_erratum, wc_model_new, wc_model_set_joint_torque_callback,
-    wc_model_set_option, wc_model_set_param, wc_model_set_state, wc_model_set_thesis_erratum,
-    wc_model_step_record_count, wc_model_warnings_json,
+    wc_model_get_thesis_erratum, wc_model_load_model_file, wc_model_load_model_toml, wc_model_new,
+    wc_model_set_joint_torque_callback, wc_model_set_option, wc_model_set_param,
+    wc_model_set_state, wc_model_set_thesis_erratum, wc_model_step_record_count,
+    wc_model_warnings_json,
 };
 pub use torque::WcTorqueFn;
 pub use types::{

@@ -5,12 +5,13 @@ use super::error::{
 };
 use super::torque::{Callback, CallbackSource, WcTorqueFn};
 use super::types::{WcEvent, WcState, WcStepRecord};
-use crate::config::apply_option;
+use crate::config::{ConfigError, ModelConfig, apply_option};
 use crate::cycle::{Gait, SimError, SimOptions, Simulation, TorqueSource};
 use crate::model::walker::Layout;
 use crate::model::{Erratum, Model, Params};
 use std::cell::{Ref, RefCell, RefMut};
 use std::ffi::{CStr, c_char, c_int, c_void};
+use std::path::Path;
 use std::ptr;
 
 /// A walking model and its run: parameters, gait (toe-off state), options, the
@@ -322,6 +323,68 @@ pub unsafe extern "C" fn wc_model_set_state(
         let (params, options) = (*inner.sim.params(), *inner.sim.options());
         restart(&mut inner, params, gait, options)
     })
+}
+
+/// Build the model from a model file (TOML) read with the command line's parser:
+/// `[params]`, `[gait]`, `[options]`, `[thesis]` and `[layout]` (bodies as data: a
+/// segmented stance leg, a hip mass, explicit leg bodies, a kneeless walker), each
+/// starting from its default as `walkcycle simulate --model PATH` does. The walk
+/// restarts at t = 0 from the file's toe-off state (the built-in walk when it has no
+/// `[gait]`); the torque callback is kept. Later wc_model_set_param,
+/// wc_model_set_state and wc_model_set_option calls change the loaded model and
+/// keep its layout and bodies.
+///
+/// Errors: NULL model or path (WC_ERR_NULL_POINTER); a file that cannot be read, is
+/// not TOML, has an unknown section or key, a value out of range or effects (which
+/// the C ABI does not run: use the torque callback) (WC_ERR_INVALID_ARGUMENT, the
+/// message names the file, the line or the key and what is allowed). On error the
+/// model is unchanged.
+///
+/// # Safety
+/// `model` is NULL or a live handle; `path` is NULL or a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn wc_model_load_model_file(
+    model: *mut WcModel,
+    path: *const c_char,
+) -> c_int {
+    status("wc_model_load_model_file", || {
+        // SAFETY: the caller's contract.
+        let (m, path) = unsafe { (handle(model)?, text(path, "model file path")?) };
+        let cfg = ModelConfig::read(Path::new(path));
+        load(&mut *m.write()?, cfg, path)
+    })
+}
+
+/// As wc_model_load_model_file, with the model file's text itself (`toml`, UTF-8);
+/// messages name it "model text".
+///
+/// # Safety
+/// `model` is NULL or a live handle; `toml` is NULL or a NUL-terminated string.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn wc_model_load_model_toml(
+    model: *mut WcModel,
+    toml: *const c_char,
+) -> c_int {
+    status("wc_model_load_model_toml", || {
+        // SAFETY: the caller's contract.
+        let (m, toml) = unsafe { (handle(model)?, text(toml, "model text")?) };
+        let cfg = ModelConfig::default().apply_toml(toml, MODEL_TEXT);
+        load(&mut *m.write()?, cfg, MODEL_TEXT)
+    })
+}
+
+const MODEL_TEXT: &str = "model text";
+
+/// Replace the run by a fresh one of the model a model file describes.
+fn load(inner: &mut Inner, cfg: Result<ModelConfig, ConfigError>, origin: &str) -> Res<()> {
+    let cfg = cfg
+        .and_then(|c| c.without_effects(origin))
+        .map_err(|e| Failure::invalid(e.to_string()))?;
+    inner.sim = Simulation::from_model(cfg.model(), cfg.gait, cfg.options).map_err(|e| {
+        let f = input_error(e);
+        Failure::new(f.status, format!("{origin}: {}", f.message))
+    })?;
+    Ok(())
 }
 
 /// Set a simulation option by name, both as text; the walk restarts at t = 0 from

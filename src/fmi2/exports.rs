@@ -146,6 +146,30 @@ unsafe fn put<T>(inst: &Instance, func: &str, arg: &str, p: *mut T, v: T) -> Sta
     Status::Ok
 }
 
+/// The UTF-8 texts of an array of fmi2String; NULL or non-UTF-8 entries are errors.
+///
+/// # Safety
+/// Every non-NULL pointer is NUL-terminated (the standard's contract).
+unsafe fn texts<'a>(
+    inst: &Instance,
+    func: &str,
+    arg: &str,
+    ptrs: &[fmi2String],
+) -> Result<Vec<&'a str>, Status> {
+    ptrs.iter()
+        .enumerate()
+        .map(|(k, &p)| {
+            if p.is_null() {
+                return Err(inst.error(func, format!("{arg}[{k}] is NULL")));
+            }
+            // SAFETY: non-NULL and NUL-terminated by the caller's contract.
+            unsafe { CStr::from_ptr(p) }
+                .to_str()
+                .map_err(|_| inst.error(func, format!("{arg}[{k}] is not UTF-8")))
+        })
+        .collect()
+}
+
 macro_rules! try_s {
     ($e:expr) => {
         match $e {
@@ -178,16 +202,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     unsafe {
         status(c, F, |i| {
             let ptrs = try_s!(slice(i, F, "categories", categories, n_categories));
-            let mut names = Vec::with_capacity(ptrs.len());
-            for (k, &p) in ptrs.iter().enumerate() {
-                if p.is_null() {
-                    return i.error(F, format!("categories[{k}] is NULL"));
-                }
-                match CStr::from_ptr(p).to_str() {
-                    Ok(s) => names.push(s),
-                    Err(_) => return i.error(F, format!("categories[{k}] is not UTF-8")),
-                }
-            }
+            let names = try_s!(texts(i, F, "categories", ptrs));
             i.set_debug_logging(logging_on != fmi2False, &names)
         })
     }
@@ -395,8 +410,8 @@ pub unsafe extern "C" fn fmi2GetString(
     unsafe {
         status(c, F, |i| {
             let vrs = try_s!(slice(i, F, "vr", vr, nvr));
-            try_s!(slice_mut(i, F, "value", value, nvr));
-            i.get_none(F, "String", vrs)
+            let out = try_s!(slice_mut(i, F, "value", value, nvr));
+            i.get_string(vrs, out)
         })
     }
 }
@@ -463,8 +478,9 @@ pub unsafe extern "C" fn fmi2SetString(
     unsafe {
         status(c, F, |i| {
             let vrs = try_s!(slice(i, F, "vr", vr, nvr));
-            try_s!(slice(i, F, "value", value, nvr));
-            i.set_none(F, "String", vrs)
+            let ptrs = try_s!(slice(i, F, "value", value, nvr));
+            let values = try_s!(texts(i, F, "value", ptrs));
+            i.set_string(vrs, &values)
         })
     }
 }

@@ -5,12 +5,14 @@ use super::model_description::guid;
 use super::state::{Config, FmuState, Layer};
 use super::types::*;
 use super::variables::{
-    Binding, Causality, VarType, Variable, by_vr, impact_law_from, impact_law_value,
+    Binding, Causality, VR_RTOL, VarType, Variable, by_vr, impact_law_from, impact_law_value,
 };
+use crate::config::ModelConfig;
 use crate::cycle::{EventDetail, Gait, Simulation, Snapshot, Warning};
 use crate::model::{PARAM_TABLE, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::ffi::{CStr, CString, c_void};
+use std::path::Path;
 
 /// States of the FMI 2.0 Co-Simulation state machine (standard, section 4.2.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -251,6 +253,8 @@ pub struct Instance {
     cache: Option<Snapshot>,
     /// FMU states handed out by this instance and not yet freed.
     states: Vec<*mut FmuState>,
+    /// The strings the last fmi2GetString handed out.
+    strings: Vec<CString>,
 }
 
 /// The owned, boxed form of an FMU state with a tag to recognise it.
@@ -279,6 +283,7 @@ impl Instance {
             sim: None,
             cache: None,
             states: Vec::new(),
+            strings: Vec::new(),
         }
     }
 
@@ -392,10 +397,13 @@ impl Instance {
         }
         let mut status = Status::Ok;
         if let Some(tol) = tolerance
-            && !self.config.rtol_set
+            && !self.config.explicit.contains(&VR_RTOL)
         {
             match checked_rtol(&self.config, tol) {
-                Ok(()) => self.config.options.stepper.rtol = tol,
+                Ok(()) => {
+                    self.config.options.stepper.rtol = tol;
+                    self.config.tolerance = Some(tol);
+                }
                 Err(e) => {
                     let rtol = self.config.options.stepper.rtol;
                     self.log(
@@ -440,7 +448,8 @@ impl Instance {
 
     fn build_simulation(&self) -> R<Simulation> {
         let c = &self.config;
-        let mut sim = Simulation::new(c.params, c.gait, c.options).map_err(|e| e.to_string())?;
+        let mut sim = Simulation::from_model(c.model.clone(), c.gait, c.options)
+            .map_err(|e| e.to_string())?;
         sim.set_joint_torques(self.inputs)
             .map_err(|e| e.to_string())?;
         Ok(sim)
@@ -510,12 +519,10 @@ impl Instance {
         v: &Variable,
         snap: &mut Option<Snapshot>,
     ) -> Result<f64, Status> {
-        let c = &self.config;
+        if let Some(x) = config_value(&self.config, v.binding) {
+            return Ok(x);
+        }
         Ok(match v.binding {
-            Binding::Param(i) => (PARAM_TABLE[i].get)(&c.params),
-            Binding::Gait(i) => gait_value(&c.gait, i),
-            Binding::ImpactLaw => f64::from(impact_law_value(c.options.impact_law)),
-            Binding::Rtol => c.options.stepper.rtol,
             Binding::Input(i) => self.inputs[i],
             Binding::Output(o) => {
                 let s = match snap {
@@ -530,7 +537,57 @@ impl Instance {
                     f64::from(o.integer(s))
                 }
             }
+            Binding::Param(_) | Binding::Gait(_) | Binding::ImpactLaw | Binding::Rtol => {
+                unreachable!("read by config_value above")
+            }
+            Binding::ModelFile => unreachable!("a String: variable() refuses it here"),
         })
+    }
+
+    /// fmi2GetString: the model file's path (the only String variable). The strings
+    /// stay valid until the next fmi2GetString on this instance.
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [fmi2String]) -> Status {
+        const F: &str = "fmi2GetString";
+        if let Err(s) = self.check(F, allowed::GET) {
+            return s;
+        }
+        self.strings.clear();
+        for &vr in vrs {
+            if let Err(s) = self.variable(F, vr, "String") {
+                return s;
+            }
+            let text = self.config.model_file.replace('\0', "\u{FFFD}");
+            self.strings
+                .push(CString::new(text).expect("NULs were replaced"));
+        }
+        for (o, c) in out.iter_mut().zip(&self.strings) {
+            *o = c.as_ptr();
+        }
+        Status::Ok
+    }
+
+    /// fmi2SetString: read the model file now (errors name its line or key); the
+    /// empty string goes back to no model file.
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Status {
+        const F: &str = "fmi2SetString";
+        if let Err(s) = self.check(F, allowed::SET) {
+            return s;
+        }
+        for (&vr, path) in vrs.iter().zip(values) {
+            let v = match self.variable(F, vr, "String") {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.settable(F, v) {
+                return s;
+            }
+            match with_model_file(&self.config, path) {
+                Ok(c) => self.config = c,
+                Err(e) => return self.error(F, e),
+            }
+            self.cache = None;
+        }
+        Status::Ok
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
@@ -617,36 +674,7 @@ impl Instance {
     }
 
     fn write(&mut self, v: &Variable, x: f64) -> R {
-        let cfg = &mut self.config;
         match v.binding {
-            Binding::Param(i) => {
-                let spec = &PARAM_TABLE[i];
-                match cfg.params.set(spec.name, x) {
-                    Ok(()) => {}
-                    // A combination (e.g. M2_frac + M3_frac) may be invalid only until
-                    // the next parameter is set: checked at fmi2ExitInitializationMode.
-                    Err(ParamError::Inconsistent(_)) => (spec.set)(&mut cfg.params, x),
-                    Err(e) => return Err(e.to_string()),
-                }
-            }
-            Binding::Gait(i) => {
-                let mut g = cfg.gait;
-                set_gait_value(&mut g, i, x);
-                g.validate().map_err(|e| e.to_string())?;
-                cfg.gait = g;
-            }
-            Binding::Rtol => {
-                checked_rtol(cfg, x)?;
-                cfg.options.stepper.rtol = x;
-                cfg.rtol_set = true;
-            }
-            Binding::ImpactLaw => {
-                // Integer-valued: fmi2SetInteger is the only way here.
-                let law = impact_law_from(x as i32).ok_or_else(|| {
-                    format!("impact_law = {x} is out of range: allowed 0 (physical) or 1 (thesis)")
-                })?;
-                cfg.options.impact_law = law;
-            }
             Binding::Input(i) => {
                 if !x.is_finite() {
                     return Err(format!("{} = {x} is not finite", v.name));
@@ -654,9 +682,11 @@ impl Instance {
                 self.inputs[i] = x;
             }
             Binding::Output(_) => unreachable!("outputs are refused by settable()"),
-        }
-        if !matches!(v.binding, Binding::Input(_)) {
-            self.cache = None;
+            _ => {
+                set_config(&mut self.config, v, x)?;
+                self.config.explicit.insert(v.vr);
+                self.cache = None;
+            }
         }
         Ok(())
     }
@@ -1073,6 +1103,84 @@ fn set_gait_value(g: &mut Gait, i: usize, x: f64) {
     } else {
         g.qdot0_rad_s[i - 3] = x;
     }
+}
+
+/// The value of a configuration variable (None: not one).
+fn config_value(c: &Config, b: Binding) -> Option<f64> {
+    Some(match b {
+        Binding::Param(i) => (PARAM_TABLE[i].get)(&c.model.params),
+        Binding::Gait(i) => gait_value(&c.gait, i),
+        Binding::ImpactLaw => f64::from(impact_law_value(c.options.impact_law)),
+        Binding::Rtol => c.options.stepper.rtol,
+        Binding::ModelFile | Binding::Input(_) | Binding::Output(_) => return None,
+    })
+}
+
+/// Set a configuration variable, checked.
+fn set_config(cfg: &mut Config, v: &Variable, x: f64) -> R {
+    match v.binding {
+        Binding::Param(i) => {
+            let spec = &PARAM_TABLE[i];
+            match cfg.model.params.set(spec.name, x) {
+                Ok(()) => {}
+                // A combination (e.g. M2_frac + M3_frac) may be invalid only until
+                // the next parameter is set: checked at fmi2ExitInitializationMode.
+                Err(ParamError::Inconsistent(_)) => (spec.set)(&mut cfg.model.params, x),
+                Err(e) => return Err(e.to_string()),
+            }
+        }
+        Binding::Gait(i) => {
+            let mut g = cfg.gait;
+            set_gait_value(&mut g, i, x);
+            g.validate().map_err(|e| e.to_string())?;
+            cfg.gait = g;
+        }
+        Binding::Rtol => {
+            checked_rtol(cfg, x)?;
+            cfg.options.stepper.rtol = x;
+        }
+        Binding::ImpactLaw => {
+            // Integer-valued: fmi2SetInteger is the only way here.
+            let law = impact_law_from(x as i32).ok_or_else(|| {
+                format!("impact_law = {x} is out of range: allowed 0 (physical) or 1 (thesis)")
+            })?;
+            cfg.options.impact_law = law;
+        }
+        Binding::ModelFile | Binding::Input(_) | Binding::Output(_) => {
+            unreachable!("not configuration")
+        }
+    }
+    Ok(())
+}
+
+/// The configuration with the model file at `path` read as the base (empty: the
+/// defaults): the parameters set explicitly and fmi2SetupExperiment's tolerance
+/// keep their values over it.
+fn with_model_file(c: &Config, path: &str) -> R<Config> {
+    let file = if path.is_empty() {
+        ModelConfig::default()
+    } else {
+        ModelConfig::read(Path::new(path))
+            .and_then(|m| m.without_effects(path))
+            .map_err(|e| e.to_string())?
+    };
+    let mut next = Config {
+        model: file.model(),
+        gait: file.gait,
+        options: file.options,
+        model_file: path.to_string(),
+        explicit: c.explicit.clone(),
+        tolerance: c.tolerance,
+    };
+    if let Some(tol) = c.tolerance {
+        next.options.stepper.rtol = tol;
+    }
+    for &vr in &c.explicit {
+        let v = by_vr(vr).expect("only table variables are recorded");
+        let x = config_value(c, v.binding).expect("only configuration is recorded");
+        set_config(&mut next, v, x).map_err(|e| format!("{} set explicitly: {e}", v.name))?;
+    }
+    Ok(next)
 }
 
 /// Check an integrator tolerance with the simulation's own option validation.

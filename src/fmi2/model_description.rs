@@ -3,7 +3,8 @@
 
 use super::instance::LOG_CATEGORIES;
 use super::variables::{
-    Causality, ENUMERATIONS, Initial, VarType, Variable, fmt_real, units_in_use, variables,
+    Causality, ENUMERATIONS, Initial, VarType, Variable, fmt_real, start_text, units_in_use,
+    variables,
 };
 use crate::boundary::fnv1a64;
 use quick_xml::Writer;
@@ -189,8 +190,9 @@ fn scalar_variable(x: &mut Xml, v: &Variable) {
     if let Some(m) = v.max {
         t.push(a("max", num(m)));
     }
-    if let Some(s) = v.start {
-        t.push(a("start", num(s)));
+    // A fixed String parameter still needs its start, the empty string.
+    if v.start.is_some() || v.ty == VarType::String {
+        t.push(a("start", start_text(v)));
     }
     x.empty(v.ty.element(), &t);
     x.end("ScalarVariable");

@@ -8,8 +8,9 @@
 use super::instance::Mode;
 pub use crate::boundary::fnv1a64;
 use crate::cycle::{Gait, SimOptions, Simulation};
-use crate::model::Params;
+use crate::model::Model;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
 
 pub const MAGIC: [u8; 8] = *b"WCFMI2ST";
 pub const FORMAT: u32 = 1;
@@ -18,20 +19,29 @@ pub const HEADER_LEN: usize = 40;
 /// What can be configured before the simulation starts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Config {
-    pub params: Params,
+    /// Parameters, layout and bodies: the variables' and the model file's.
+    #[serde(flatten)]
+    pub model: Model,
     pub gait: Gait,
     pub options: SimOptions,
-    /// True once `rtol` was set explicitly (then fmi2SetupExperiment's tolerance is ignored).
-    pub rtol_set: bool,
+    /// The `model_file` variable: the model file read (empty: none).
+    pub model_file: String,
+    /// Value references of the parameters set through fmi2Set*: they win over the
+    /// model file, whichever came first.
+    pub explicit: BTreeSet<u32>,
+    /// fmi2SetupExperiment's tolerance, used as rtol unless `rtol` is set explicitly.
+    pub tolerance: Option<f64>,
 }
 
 impl Default for Config {
     fn default() -> Self {
         Self {
-            params: Params::default(),
+            model: Model::default(),
             gait: Gait::default(),
             options: SimOptions::default(),
-            rtol_set: false,
+            model_file: String::new(),
+            explicit: BTreeSet::new(),
+            tolerance: None,
         }
     }
 }
@@ -54,7 +64,7 @@ impl Layer {
     /// The checks a configuration and times set through the FMI calls pass.
     fn validate(&self) -> Result<(), String> {
         let c = &self.config;
-        c.params.validate().map_err(|e| e.to_string())?;
+        c.model.validate().map_err(|e| e.to_string())?;
         c.gait.validate().map_err(|e| e.to_string())?;
         c.options.validate().map_err(|e| e.to_string())?;
         if !self.inputs.iter().all(|v| v.is_finite()) {

@@ -13,6 +13,7 @@ pub enum VarType {
     Integer,
     /// An Integer-valued enumeration of the named type in [`ENUMERATIONS`].
     Enumeration(&'static str),
+    String,
 }
 
 impl VarType {
@@ -21,6 +22,7 @@ impl VarType {
         match self {
             VarType::Real => "Real",
             VarType::Integer | VarType::Enumeration(_) => "Integer",
+            VarType::String => "String",
         }
     }
     pub fn element(self) -> &'static str {
@@ -28,6 +30,7 @@ impl VarType {
             VarType::Real => "Real",
             VarType::Integer => "Integer",
             VarType::Enumeration(_) => "Enumeration",
+            VarType::String => "String",
         }
     }
 }
@@ -90,6 +93,8 @@ pub enum Binding {
     Gait(usize),
     ImpactLaw,
     Rtol,
+    /// The model file read at the start (a String variable).
+    ModelFile,
     /// 0 hip, 1 knee.
     Input(usize),
     Output(Output),
@@ -127,6 +132,7 @@ pub enum Output {
     StanceLeg,
     StepCount,
     EventCount,
+    EnergyLost,
 }
 
 impl Output {
@@ -158,6 +164,7 @@ impl Output {
             Output::CostOfTransport => s.last_cost_of_transport,
             Output::LastEventTime => t0 + s.last_event_t_s,
             Output::LastEventLoss => s.last_event_loss_j,
+            Output::EnergyLost => s.energy_lost_j(),
             Output::Phase | Output::StanceLeg | Output::StepCount | Output::EventCount => {
                 self.integer(s) as f64
             }
@@ -542,6 +549,12 @@ const OUTPUTS: &[OutputSpec] = &[
         "event_count",
         "events (knee-locks, heel-strikes, toe-offs) so far",
     ),
+    real(
+        Output::EnergyLost,
+        "energy_lost",
+        "J",
+        "cumulative energy dissipated: knee_lock_loss + heel_strike_loss + viscous_loss",
+    ),
 ];
 
 /// Toe-off state parameters: (name, unit, description).
@@ -572,6 +585,7 @@ pub const VR_OUTPUTS: u32 = 100;
 pub const VR_PARAMS: u32 = 200;
 pub const VR_GAIT: u32 = 300;
 pub const VR_OPTIONS: u32 = 400;
+pub const VR_RTOL: u32 = VR_OPTIONS + 1;
 
 fn range_bounds(r: Range) -> (Option<f64>, Option<f64>) {
     match r {
@@ -703,7 +717,7 @@ fn build() -> Vec<Variable> {
     });
     v.push(Variable {
         name: "rtol",
-        vr: VR_OPTIONS + 1,
+        vr: VR_RTOL,
         ty: VarType::Real,
         causality: Causality::Parameter,
         variability: Variability::Fixed,
@@ -716,6 +730,23 @@ fn build() -> Vec<Variable> {
         max: Some(1e-2),
         start: Some(options.stepper.rtol),
         binding: Binding::Rtol,
+    });
+    v.push(Variable {
+        name: "model_file",
+        vr: VR_OPTIONS + 2,
+        ty: VarType::String,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        unit: None,
+        display_unit: None,
+        description: "model file (TOML) read when set, as `walkcycle simulate --model` reads it: \
+                      [params], [gait], [options], [thesis] and [layout] (bodies as data); \
+                      parameters set explicitly win over it; empty: none",
+        min: None,
+        max: None,
+        start: None,
+        binding: Binding::ModelFile,
     });
     v
 }
@@ -754,6 +785,15 @@ pub fn fmt_real(x: f64) -> String {
     s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
 }
 
+/// A variable's start value as modelDescription.xml writes it (String: empty).
+pub fn start_text(v: &Variable) -> String {
+    match (v.ty, v.start) {
+        (VarType::Real, Some(x)) => fmt_real(x),
+        (_, Some(x)) => (x as i64).to_string(),
+        (_, None) => String::new(),
+    }
+}
+
 /// A variable's row in the documentation tables: name, vr, type, causality,
 /// variability, unit, start, description.
 pub fn table_row(v: &Variable) -> [String; 8] {
@@ -768,7 +808,7 @@ pub fn table_row(v: &Variable) -> [String; 8] {
         v.causality.name().to_string(),
         v.variability.name().to_string(),
         v.unit.unwrap_or("").to_string(),
-        v.start.map(fmt_real).unwrap_or_default(),
+        start_text(v),
         v.description.to_string(),
     ]
 }

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import CSV_TO_FMU, PHASE_AFTER, events_from_outputs
+from conftest import CSV_TO_FMU, PHASE_AFTER, ROOT, events_from_outputs
 
 
 def simulate(fmu_path, stop_time, dt, **start_values):
@@ -88,3 +88,26 @@ def test_communication_step_sizes_give_the_same_trajectory(fmu_path):
         for name in ["event_count", "step_count", "phase", "stance_leg"]:
             assert np.array_equal(r[name], fine[name][rows]), (dt, name)
         assert r["event_count"][-1] == fine["event_count"][-1] == 12
+
+
+WALKER = ROOT / "tests" / "data" / "models" / "segmented-walker.toml"
+
+
+def test_a_walker_built_as_data_equals_the_library_and_differs_from_the_default(fmu_path, cli, tmp_path):
+    # The model file's [layout] (stance leg in segments, a lighter upper body at the hip)
+    # through the String parameter model_file equals `walkcycle simulate --model`.
+    r = simulate(fmu_path, 3.9, 1e-3, model_file=str(WALKER))
+    rows, js = cli(tmp_path, "--model", str(WALKER), "--steps", "6", "--sample-dt-s", "0.001")
+    events = compare_with_cli(r, rows, js, 3.9)
+    plain = events_from_outputs(simulate(fmu_path, 3.9, 1e-3))
+    assert len(events) == len(plain) == 16
+    assert max(abs(a[0] - b[0]) for a, b in zip(events, plain)) > 0.02, "the layout moves the events"
+    # One energy_lost: the sum of the books, and the library's per step.
+    books = r["knee_lock_loss"] + r["heel_strike_loss"] + r["viscous_loss"]
+    assert np.max(np.abs(r["energy_lost"] - books)) <= 1e-12
+    assert r["energy_lost"][-1] > 1.0
+
+
+def test_a_model_file_that_cannot_be_read_is_an_error(fmu_path, tmp_path):
+    with pytest.raises(Exception):
+        simulate(fmu_path, 0.1, 1e-3, model_file=str(tmp_path / "missing.toml"))
