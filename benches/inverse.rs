@@ -3,11 +3,11 @@
 //! effect against its remainder. Targets: ≤ 1 ms and ≤ 5 ms on a 2-core machine.
 
 use walkcycle::data::read_measurement_csv;
-use walkcycle::effects::{ModelInputs, builtin, builtin_names};
+use walkcycle::effects::{builtin, builtin_names};
 use walkcycle::inverse::screen::screen;
 use walkcycle::inverse::{DEFAULT_CUTOFF_HZ, Kinematics, inverse_dynamics};
-use walkcycle::model::Params;
-use walkcycle::model::walker::{Layout, Leg};
+use walkcycle::model::Model;
+use walkcycle::model::walker::Leg;
 
 fn main() {
     divan::main();
@@ -18,11 +18,8 @@ fn trial2() -> walkcycle::data::Measurement {
     read_measurement_csv(std::path::Path::new(path)).unwrap()
 }
 
-fn inputs() -> ModelInputs {
-    ModelInputs {
-        params: Params::default(),
-        layout: Layout::default(),
-    }
+fn inputs() -> Model {
+    Model::default()
 }
 
 #[divan::bench]

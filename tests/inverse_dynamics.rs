@@ -6,10 +6,11 @@ mod common;
 
 use nalgebra::Vector3;
 use std::sync::Arc;
-use walkcycle::effects::{ActiveEffect, Effect, EffectParam, ModelInputs, builtin};
+use walkcycle::effects::{ActiveEffect, Effect, EffectParam, builtin};
 use walkcycle::fit::synthetic::Synthesis;
 use walkcycle::inverse::screen::{screen, trusted_samples};
 use walkcycle::inverse::{Kinematics, ModelUnderTest, SwingTorques, swing_torques};
+use walkcycle::model::Model;
 use walkcycle::model::walker::Leg;
 
 /// A hip flexion torque burst: A exp(−((t − t_c)/w)²), t from toe-off.
@@ -74,11 +75,21 @@ fn synthetic(
 
 /// Inverse dynamics under the baseline model (no effects).
 fn baseline_torques(s: &Synthesis, kin: &Kinematics) -> SwingTorques {
-    let inputs = ModelInputs {
+    swing_torques(
+        kin,
+        &ModelUnderTest::new(&model_of(s), &[]).unwrap(),
+        Leg::Right,
+    )
+    .unwrap()
+}
+
+/// The synthesis's model: its parameters, layout and bodies.
+fn model_of(s: &Synthesis) -> Model {
+    Model {
         params: s.params,
         layout: s.layout.clone(),
-    };
-    swing_torques(kin, &ModelUnderTest::new(&inputs, &[]).unwrap(), Leg::Right).unwrap()
+        bodies: s.bodies.clone(),
+    }
 }
 
 /// Largest |x| over the trusted samples.
@@ -182,13 +193,9 @@ fn screening_ranks_the_hidden_effect_first() {
     let spring = builtin("knee_stiffness").unwrap();
     let (s, m) = synthetic(1000.0, vec![ActiveEffect::with_value(spring, 5.0).unwrap()]);
     let kin = Kinematics::of(&m, None).unwrap();
-    let inputs = ModelInputs {
-        params: s.params,
-        layout: s.layout.clone(),
-    };
     let names = walkcycle::effects::builtin_names();
     let candidates: Vec<_> = names.iter().map(|n| builtin(n).unwrap()).collect();
-    let ranked = screen(&kin, &inputs, &[], &candidates).unwrap();
+    let ranked = screen(&kin, &model_of(&s), &[], &candidates).unwrap();
     assert_eq!(ranked[0].effect, "knee_stiffness", "{ranked:?}");
     assert!((ranked[0].value - 5.0).abs() < 0.5, "{ranked:?}");
     assert!(ranked[0].explained > 0.9, "{ranked:?}");
@@ -337,4 +344,117 @@ fn within_the_passband_a_filtered_hip_burst_comes_back() {
         eprintln!("30 Hz baseline: {name} remainder {w:.3e} N m");
         assert!(w <= 0.02 * amplitude, "{name}: {w:.3e} N m");
     }
+}
+
+#[test]
+fn the_bodies_of_the_model_change_the_torques_and_leave_no_remainder_on_their_own_data() {
+    use walkcycle::model::walker::{BodyPlan, BodySpec, Segment};
+    // A swing leg of explicit bodies: Winter's thigh and foot-and-leg (data/models).
+    let m_t = walkcycle::model::Params::default().total_mass_kg;
+    let bodies = BodyPlan {
+        legs: Some(vec![
+            BodySpec {
+                segment: Segment::Thigh,
+                mass_kg: 0.100 * m_t,
+                position_frac: 0.433,
+                inertia_kgm2: 0.100 * m_t * (0.323f64 * 0.46).powi(2),
+            },
+            BodySpec {
+                segment: Segment::Shank,
+                mass_kg: 0.061 * m_t,
+                position_frac: 0.606,
+                inertia_kgm2: 0.061 * m_t * (0.416f64 * 0.45).powi(2),
+            },
+        ]),
+        hip_mass_kg: Some(40.0),
+        kneeless: false,
+    };
+    let mut s = Synthesis::trial_like();
+    s.noise_deg = 0.0;
+    s.samples = 390;
+    s.rate_hz = 1000.0;
+    s.bodies = bodies;
+    let m = s.generate().unwrap();
+    let kin = Kinematics::of(&m, None).unwrap();
+    let trusted = trusted_samples(&kin);
+    // Under the model that made the data: no remainder (the differentiation error only).
+    let own = baseline_torques(&s, &kin);
+    for x in [&own.remainder_nm.hip, &own.remainder_nm.knee] {
+        assert!(
+            worst(x, &trusted) <= 1e-3,
+            "remainder {:.2e} N m",
+            worst(x, &trusted)
+        );
+    }
+    // Under the thesis's bodies the same motion needs other torques.
+    let mut thesis = s.clone();
+    thesis.bodies = BodyPlan::default();
+    let other = baseline_torques(&thesis, &kin);
+    let diff: Vec<f64> = own
+        .torque_nm
+        .hip
+        .iter()
+        .zip(&other.torque_nm.hip)
+        .map(|(a, b)| a - b)
+        .collect();
+    assert!(
+        worst(&diff, &trusted) > 0.5,
+        "hip torques differ by {:.3} N m",
+        worst(&diff, &trusted)
+    );
+    assert!(worst(&other.remainder_nm.hip, &trusted) > 0.5);
+}
+
+#[test]
+fn an_inverse_dynamics_request_walks_the_model_file_s_layout() {
+    use walkcycle::config::ModelConfig;
+    use walkcycle::requests::inverse::{InverseDynamicsRequest, run_inverse_dynamics};
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/thesis/trial02.csv");
+    // The stance leg in segments and a lighter upper body move the ankle's torque
+    // (the swing leg's own torques do not see the masses above the hip).
+    let ankle = |model: ModelConfig| {
+        let (doc, _) =
+            run_inverse_dynamics(&InverseDynamicsRequest::new(model, data.clone())).unwrap();
+        doc["swings"][0]["torque_nm"]["ankle"][24].as_f64().unwrap()
+    };
+    let plain = ankle(ModelConfig::default());
+    let segmented = ModelConfig::default()
+        .apply_toml(
+            "[layout]\nstance = \"segments\"\nhip_mass_kg = 40.0\n",
+            "test",
+        )
+        .unwrap();
+    let with = ankle(segmented);
+    assert!(
+        (plain - with).abs() > 1.0,
+        "ankle torque {plain} and {with} N m"
+    );
+}
+
+#[test]
+fn an_inverse_dynamics_request_subtracts_the_model_file_s_effects() {
+    use walkcycle::config::ModelConfig;
+    use walkcycle::requests::inverse::{InverseDynamicsRequest, run_inverse_dynamics};
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/thesis/trial02.csv");
+    let knee = |model: ModelConfig| {
+        let (doc, _) =
+            run_inverse_dynamics(&InverseDynamicsRequest::new(model, data.clone())).unwrap();
+        let s = &doc["swings"][0];
+        let at = |part: &str| s[part]["knee"][10].as_f64().unwrap();
+        (at("torque_nm"), at("effects_nm"), at("remainder_nm"))
+    };
+    let (net0, eff0, rem0) = knee(ModelConfig::default());
+    let mut spring = ModelConfig::default();
+    spring
+        .set_param("knee_stiffness.k_nm_per_rad", 20.0)
+        .unwrap();
+    let (net1, eff1, rem1) = knee(spring);
+    // The same motion needs the same net torque; the spring supplies part of it.
+    assert_eq!(net0, net1);
+    assert_eq!(eff0, 0.0);
+    assert!(eff1.abs() > 0.1, "the spring's torque {eff1} N m");
+    assert!(
+        (rem1 - (rem0 - eff1)).abs() < 1e-9,
+        "remainder {rem0} - {eff1} = {rem1}"
+    );
 }

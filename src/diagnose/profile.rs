@@ -5,11 +5,11 @@
 //! joint's inverse-dynamics remainder; the count with the lowest BIC is kept.
 
 use super::FailedCandidate;
-use crate::effects::ModelInputs;
 use crate::effects::profile::{ProfileJoint, TorqueProfile, least_squares};
 use crate::fit::{FitReport, Method, Problem, fit};
 use crate::inverse::screen::trusted_samples;
 use crate::inverse::{DEFAULT_CUTOFF_HZ, Kinematics, ModelUnderTest, swing_torques};
+use crate::model::Model;
 use crate::model::walker::{KNEE, Leg};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -54,11 +54,12 @@ type Remainders = (Vec<f64>, [(Vec<f64>, Vec<bool>); 2], Option<f64>);
 /// from the first sample and the measured knee-lock (s from the first sample).
 fn remainders(base: &Problem) -> Result<Remainders, String> {
     let kin = Kinematics::of(&base.data, Some(DEFAULT_CUTOFF_HZ)).map_err(|e| e.to_string())?;
-    let inputs = ModelInputs {
+    let under = Model {
         params: base.params,
         layout: base.layout.clone(),
+        bodies: base.bodies.clone(),
     };
-    let model = ModelUnderTest::new(&inputs, &base.effects).map_err(|e| e.to_string())?;
+    let model = ModelUnderTest::new(&under, &base.effects).map_err(|e| e.to_string())?;
     let s = swing_torques(&kin, &model, Leg::Right).map_err(|e| e.to_string())?;
     let trusted = trusted_samples(&kin);
     let mut knee_trusted = trusted.clone();

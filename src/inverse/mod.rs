@@ -24,6 +24,7 @@ pub mod screen;
 
 use crate::data::Measurement;
 use crate::effects::{ActiveEffect, ModelInputs, Observation};
+use crate::model::Model;
 use crate::model::dynamics::joint_torques;
 use crate::model::walker::{ANKLE, HIP, KNEE, Leg, Walker};
 use crate::signal::{MIN_SAMPLES, SignalError, sample_rate_hz, smooth_and_differentiate};
@@ -196,14 +197,18 @@ pub struct ModelUnderTest<'a> {
 }
 
 impl<'a> ModelUnderTest<'a> {
-    /// The model of `inputs` with `effects` applied (their body and parameter changes,
-    /// torques and measurement transforms); the left leg stands, the right swings.
-    pub fn new(inputs: &ModelInputs, effects: &'a [ActiveEffect]) -> Result<Self, InverseError> {
-        let mut model = inputs.clone();
+    /// `model` (its parameters, layout and bodies) with `effects` applied (their body
+    /// and parameter changes, torques and measurement transforms); the left leg
+    /// stands, the right swings.
+    pub fn new(model: &Model, effects: &'a [ActiveEffect]) -> Result<Self, InverseError> {
+        let mut inputs = ModelInputs {
+            params: model.params,
+            layout: model.layout.clone(),
+        };
         let mut observation = Observation::default();
         for a in effects {
             a.effect
-                .apply(&a.values, &mut model)
+                .apply(&a.values, &mut inputs)
                 .map_err(|message| InverseError::Effect {
                     effect: a.effect.name().to_string(),
                     message,
@@ -211,7 +216,12 @@ impl<'a> ModelUnderTest<'a> {
             a.effect.observe(&a.values, &mut observation);
         }
         Ok(Self {
-            walker: Walker::build(&model.params, &model.layout, Leg::Left),
+            walker: Model {
+                params: inputs.params,
+                layout: inputs.layout,
+                bodies: model.bodies.clone(),
+            }
+            .walker(Leg::Left),
             effects,
             observation,
         })
@@ -291,14 +301,14 @@ pub fn swing_torques(
     Ok(out)
 }
 
-/// Inverse dynamics of a measured swing under the model of `inputs` with `effects`.
+/// Inverse dynamics of a measured swing under `model` with `effects`.
 pub fn inverse_dynamics(
     data: &Measurement,
-    inputs: &ModelInputs,
+    model: &Model,
     effects: &[ActiveEffect],
     cutoff_hz: Option<f64>,
     leg: Leg,
 ) -> Result<SwingTorques, InverseError> {
     let kin = Kinematics::of(data, cutoff_hz)?;
-    swing_torques(&kin, &ModelUnderTest::new(inputs, effects)?, leg)
+    swing_torques(&kin, &ModelUnderTest::new(model, effects)?, leg)
 }

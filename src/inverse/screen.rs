@@ -13,8 +13,9 @@
 use super::{
     DEFAULT_CUTOFF_HZ, InverseError, Kinematics, ModelUnderTest, SwingTorques, swing_torques,
 };
-use crate::effects::{ActiveEffect, Effect, ModelInputs};
+use crate::effects::{ActiveEffect, Effect};
 use crate::fit::Problem;
+use crate::model::Model;
 use crate::model::walker::Leg;
 use serde::Serialize;
 use std::sync::Arc;
@@ -62,18 +63,18 @@ fn stacked(s: &SwingTorques, trusted: &[bool]) -> Vec<f64> {
         .collect()
 }
 
-/// Rank `candidates` by how much of the remainder of `kin` under the model of
-/// `inputs` with `base` effects each explains, best first. Candidates whose
+/// Rank `candidates` by how much of the remainder of `kin` under `model` with
+/// `base` effects each explains, best first. Candidates whose
 /// perturbed model cannot be built are left out.
 pub fn screen(
     kin: &Kinematics,
-    inputs: &ModelInputs,
+    model: &Model,
     base: &[ActiveEffect],
     candidates: &[Arc<dyn Effect>],
 ) -> Result<Vec<Screened>, InverseError> {
     let trusted = trusted_samples(kin);
     let r0 = stacked(
-        &swing_torques(kin, &ModelUnderTest::new(inputs, base)?, Leg::Right)?,
+        &swing_torques(kin, &ModelUnderTest::new(model, base)?, Leg::Right)?,
         &trusted,
     );
     let rss0: f64 = r0.iter().map(|v| v * v).sum();
@@ -85,8 +86,8 @@ pub fn screen(
             let mut probe = ActiveEffect::new(e.clone());
             probe.values[0] = p.off + p.scale;
             effects.push(probe);
-            let model = ModelUnderTest::new(inputs, &effects).ok()?;
-            let r1 = stacked(&swing_torques(kin, &model, Leg::Right).ok()?, &trusted);
+            let probed = ModelUnderTest::new(model, &effects).ok()?;
+            let r1 = stacked(&swing_torques(kin, &probed, Leg::Right).ok()?, &trusted);
             let g: Vec<f64> = r1.iter().zip(&r0).map(|(a, b)| (a - b) / p.scale).collect();
             let gg: f64 = g.iter().map(|v| v * v).sum();
             let gr: f64 = g.iter().zip(&r0).map(|(a, b)| a * b).sum();
@@ -118,11 +119,12 @@ pub fn rank(
     candidates: &[Arc<dyn Effect>],
 ) -> Result<Vec<Screened>, InverseError> {
     let kin = Kinematics::of(&problem.data, Some(DEFAULT_CUTOFF_HZ))?;
-    let inputs = ModelInputs {
+    let model = Model {
         params: problem.params,
         layout: problem.layout.clone(),
+        bodies: problem.bodies.clone(),
     };
-    screen(&kin, &inputs, &problem.effects, candidates)
+    screen(&kin, &model, &problem.effects, candidates)
 }
 
 /// `candidates` in the order of `ranking` (best first); those the ranking lacks keep

@@ -7,11 +7,10 @@ use crate::config::ModelConfig;
 use crate::data::events::EventSource;
 use crate::data::swings::{complete_swings, swing_measurement};
 use crate::data::{Measurement, TrialOptions, is_trial_path, read_measurement_csv, read_swings};
-use crate::effects::ModelInputs;
 use crate::inverse::reference::{ReferenceAgreement, compare};
 use crate::inverse::screen::trusted_samples;
 use crate::inverse::{InverseError, Kinematics, ModelUnderTest, SwingTorques, swing_torques};
-use crate::model::walker::{Layout, Leg};
+use crate::model::walker::Leg;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -184,17 +183,17 @@ fn one_swing(
 pub fn run_inverse_dynamics(
     req: &InverseDynamicsRequest,
 ) -> Result<(Value, Vec<InverseSwing>), RequestError> {
-    let mut layout = Layout::default();
+    // The model file's model (layout and bodies too) with the known added masses, and
+    // its effects at the values set for them (unset: off).
+    let mut under = req.model.model();
     for s in &req.added_mass {
-        layout
+        under
+            .layout
             .added
             .push(parse_added_mass(s).map_err(|e| RequestError::option("added_mass", e))?);
     }
-    let inputs = ModelInputs {
-        params: req.model.params,
-        layout,
-    };
-    let model = ModelUnderTest::new(&inputs, &[]).map_err(inverse_error)?;
+    let effects = req.model.active_effects(|p| p.off);
+    let model = ModelUnderTest::new(&under, &effects).map_err(inverse_error)?;
     let (source, swings) = if is_trial_path(&req.data) {
         trial_swings(req, &model)?
     } else {
