@@ -6,12 +6,14 @@ mod common;
 
 use nalgebra::Vector3;
 use std::sync::Arc;
+use walkcycle::config::ModelConfig;
 use walkcycle::effects::{ActiveEffect, Effect, EffectParam, builtin};
 use walkcycle::fit::synthetic::Synthesis;
 use walkcycle::inverse::screen::{screen, trusted_samples};
 use walkcycle::inverse::{Kinematics, ModelUnderTest, SwingTorques, swing_torques};
 use walkcycle::model::Model;
 use walkcycle::model::walker::Leg;
+use walkcycle::requests::inverse::{InverseDynamicsRequest, run_inverse_dynamics};
 
 /// A hip flexion torque burst: A exp(−((t − t_c)/w)²), t from toe-off.
 #[derive(Debug)]
@@ -405,17 +407,21 @@ fn the_bodies_of_the_model_change_the_torques_and_leave_no_remainder_on_their_ow
     assert!(worst(&other.remainder_nm.hip, &trusted) > 0.5);
 }
 
+/// Thesis trial 2's swing through an inverse-dynamics request under `model`.
+fn trial2_swing(model: ModelConfig) -> serde_json::Value {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/thesis/trial02.csv");
+    let (doc, _) = run_inverse_dynamics(&InverseDynamicsRequest::new(model, data)).unwrap();
+    doc["swings"][0].clone()
+}
+
 #[test]
 fn an_inverse_dynamics_request_walks_the_model_file_s_layout() {
-    use walkcycle::config::ModelConfig;
-    use walkcycle::requests::inverse::{InverseDynamicsRequest, run_inverse_dynamics};
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/thesis/trial02.csv");
     // The stance leg in segments and a lighter upper body move the ankle's torque
     // (the swing leg's own torques do not see the masses above the hip).
-    let ankle = |model: ModelConfig| {
-        let (doc, _) =
-            run_inverse_dynamics(&InverseDynamicsRequest::new(model, data.clone())).unwrap();
-        doc["swings"][0]["torque_nm"]["ankle"][24].as_f64().unwrap()
+    let ankle = |model| {
+        trial2_swing(model)["torque_nm"]["ankle"][24]
+            .as_f64()
+            .unwrap()
     };
     let plain = ankle(ModelConfig::default());
     let segmented = ModelConfig::default()
@@ -433,13 +439,8 @@ fn an_inverse_dynamics_request_walks_the_model_file_s_layout() {
 
 #[test]
 fn an_inverse_dynamics_request_subtracts_the_model_file_s_effects() {
-    use walkcycle::config::ModelConfig;
-    use walkcycle::requests::inverse::{InverseDynamicsRequest, run_inverse_dynamics};
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/thesis/trial02.csv");
-    let knee = |model: ModelConfig| {
-        let (doc, _) =
-            run_inverse_dynamics(&InverseDynamicsRequest::new(model, data.clone())).unwrap();
-        let s = &doc["swings"][0];
+    let knee = |model| {
+        let s = trial2_swing(model);
         let at = |part: &str| s[part]["knee"][10].as_f64().unwrap();
         (at("torque_nm"), at("effects_nm"), at("remainder_nm"))
     };

@@ -420,12 +420,23 @@ impl Instance {
         status
     }
 
-    pub fn enter_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.check("fmi2EnterInitializationMode", allowed::ENTER_INITIALIZATION) {
-            return s;
+    /// Go to `mode` if `func` may be called now.
+    fn enter(&mut self, func: &str, mask: u32, mode: Mode) -> Status {
+        match self.check(func, mask) {
+            Ok(()) => {
+                self.mode = mode;
+                Status::Ok
+            }
+            Err(s) => s,
         }
-        self.mode = Mode::InitializationMode;
-        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        self.enter(
+            "fmi2EnterInitializationMode",
+            allowed::ENTER_INITIALIZATION,
+            Mode::InitializationMode,
+        )
     }
 
     pub fn exit_initialization_mode(&mut self) -> Status {
@@ -456,11 +467,7 @@ impl Instance {
     }
 
     pub fn terminate(&mut self) -> Status {
-        if let Err(s) = self.check("fmi2Terminate", allowed::TERMINATE) {
-            return s;
-        }
-        self.mode = Mode::Terminated;
-        Status::Ok
+        self.enter("fmi2Terminate", allowed::TERMINATE, Mode::Terminated)
     }
 
     pub fn reset(&mut self) -> Status {

@@ -106,7 +106,9 @@ impl InverseDynamicsRequest {
             r.cutoff_hz = cutoff(hz).map_err(|e| format!("options JSON: cutoff_hz: {e}"))?;
         }
         if let Some(leg) = text("leg")? {
-            r.legs = parse_legs(leg).map_err(|e| format!("options JSON: leg: {e}"))?;
+            r.legs = parse_legs(leg).ok_or_else(|| {
+                format!("options JSON: leg: '{leg}': expected left, right or both")
+            })?;
         }
         if let Some(n) = obj.get("swing") {
             r.swing = Some(
@@ -125,25 +127,30 @@ impl InverseDynamicsRequest {
     }
 }
 
+/// A low-pass cutoff that is neither 0 (no filter) nor a positive frequency.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("{hz}: allowed a frequency > 0 Hz below the Nyquist frequency, or 0 for no filter")]
+pub struct BadCutoff {
+    pub hz: f64,
+}
+
 /// A cutoff in Hz as a filter setting: 0 is no filter, a positive frequency filters
 /// (whether it lies below the Nyquist frequency the data decide).
-pub fn cutoff(hz: f64) -> Result<Option<f64>, String> {
+pub fn cutoff(hz: f64) -> Result<Option<f64>, BadCutoff> {
     if hz.is_finite() && hz >= 0.0 {
         Ok((hz > 0.0).then_some(hz))
     } else {
-        Err(format!(
-            "{hz}: allowed a frequency > 0 Hz below the Nyquist frequency, or 0 for no filter"
-        ))
+        Err(BadCutoff { hz })
     }
 }
 
-/// `left`/`l`, `right`/`r` or `both`.
-pub fn parse_legs(s: &str) -> Result<Vec<Leg>, String> {
+/// The swing legs of `left`/`l`, `right`/`r` or `both`; `None` for anything else.
+fn parse_legs(s: &str) -> Option<Vec<Leg>> {
     match s {
-        "l" | "left" => Ok(vec![Leg::Left]),
-        "r" | "right" => Ok(vec![Leg::Right]),
-        "both" => Ok(vec![Leg::Left, Leg::Right]),
-        other => Err(format!("'{other}': expected left, right or both")),
+        "l" | "left" => Some(vec![Leg::Left]),
+        "r" | "right" => Some(vec![Leg::Right]),
+        "both" => Some(vec![Leg::Left, Leg::Right]),
+        _ => None,
     }
 }
 
