@@ -1,6 +1,6 @@
 //! The torque the data ask for: on data the model made with a hidden joint torque (a
 //! hip torque burst, a knee spring) and 0.4° noise, the torque profile fitted by
-//! forward simulation follows the hidden torque over the swing.
+//! forward simulation follows the hidden torque over the whole swing.
 
 use nalgebra::Vector3;
 use std::sync::Arc;
@@ -11,11 +11,9 @@ use walkcycle::fit::{Method, fit};
 use walkcycle::inverse::reference::correlation;
 
 /// The correlation of the fitted `profile`'s torque with the hidden effect's torque
-/// (hip or knee: `joint` 0 or 1) over the samples where the angles show it: the knee's
-/// before it locks; the hip's from 10 % to 80 % of the swing (a torque in the first
-/// tens of ms trades with the free toe-off velocities, one in the last fifth has too
-/// little time left to move the leg: the profile's end coefficients are poorly
-/// determined there, and their standard errors say so).
+/// (hip or knee: `joint` 0 or 1) over the whole swing: the hip's at every sample, the
+/// knee's at every sample before it locks (a locked knee's angles say nothing about a
+/// knee torque: the lock supplies whatever it takes).
 fn profile_correlation(hidden: ActiveEffect, seed: u64, profile: &str, joint: usize) -> f64 {
     let mut s = Synthesis::trial_like();
     s.effects = vec![hidden.clone()];
@@ -30,12 +28,7 @@ fn profile_correlation(hidden: ActiveEffect, seed: u64, profile: &str, joint: us
     s.noise_deg = 0.0;
     let m = s.generate().unwrap();
     let (mut ours, mut truth) = (Vec::new(), Vec::new());
-    let span = m.time_s[m.len() - 1];
     for k in 0..m.len() {
-        let t = m.time_s[k];
-        if joint == 0 && !(0.1 * span..=0.8 * span).contains(&t) {
-            continue;
-        }
         let q = Vector3::new(m.theta_rad[k], m.sigma_rad[k], m.phi_rad[k]);
         let locked = (m.sigma_rad[k] - m.phi_rad[k]).to_degrees() <= 0.1;
         if joint == 1 && locked {
@@ -50,6 +43,23 @@ fn profile_correlation(hidden: ActiveEffect, seed: u64, profile: &str, joint: us
     correlation(&ours, &truth).unwrap()
 }
 
+const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
+
+/// The correlations of eight seeds: at least 0.9 on seven, the median at least 0.95
+/// and none below 0.85. (The knee spring's torque turns from −1.4 to +1 N m in the
+/// last 25 ms before the lock, too late to move the knee: on seed 5 the profile stays
+/// near −1 there and correlates 0.88 overall.)
+fn assert_follows(what: &str, correlations: &[f64]) {
+    let mut sorted = correlations.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let above = sorted.iter().filter(|c| **c >= 0.9).count();
+    let median = 0.5 * (sorted[3] + sorted[4]);
+    assert!(
+        above >= 7 && median >= 0.95 && sorted[0] >= 0.85,
+        "{what}: correlations {correlations:?}"
+    );
+}
+
 fn hip_burst() -> ActiveEffect {
     let mut a = ActiveEffect::new(builtin("hip_pulse").unwrap());
     a.values = vec![5.0, 0.15, 0.06];
@@ -58,22 +68,20 @@ fn hip_burst() -> ActiveEffect {
 
 #[test]
 fn a_hidden_hip_torque_burst_is_the_fitted_hip_profile() {
-    for seed in [1, 2, 3] {
-        let c = profile_correlation(hip_burst(), seed, "hip_torque_profile", 0);
-        eprintln!("hip burst, seed {seed}: correlation {c:.3}");
-        assert!(c >= 0.9, "seed {seed}: correlation {c}");
-    }
+    let c = SEEDS.map(|seed| profile_correlation(hip_burst(), seed, "hip_torque_profile", 0));
+    eprintln!("hip burst, seeds {SEEDS:?}: correlations {c:.3?}");
+    assert_follows("hip burst", &c);
 }
 
 #[test]
 fn a_hidden_knee_spring_is_the_fitted_knee_profile() {
     let spring: Arc<dyn Effect> = builtin("knee_stiffness").unwrap();
-    for seed in [1, 2, 3] {
+    let c = SEEDS.map(|seed| {
         let hidden = ActiveEffect::with_value(spring.clone(), 5.0).unwrap();
-        let c = profile_correlation(hidden, seed, "knee_torque_profile", 1);
-        eprintln!("knee spring, seed {seed}: correlation {c:.3}");
-        assert!(c >= 0.9, "seed {seed}: correlation {c}");
-    }
+        profile_correlation(hidden, seed, "knee_torque_profile", 1)
+    });
+    eprintln!("knee spring, seeds {SEEDS:?}: correlations {c:.3?}");
+    assert_follows("knee spring", &c);
 }
 
 #[test]

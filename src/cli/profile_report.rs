@@ -10,22 +10,23 @@ use std::path::Path;
 pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
     let mut body = String::from(
         "<h2>The torque the data ask for</h2><p>No built-in effect explains the data: a smooth \
-         torque profile over swing time (a B-spline of 3 to 6 coefficients, the count with the \
-         lowest BIC) fitted by forward simulation on top of the baseline, per joint; dots: the joint's inverse-dynamics remainder (6 Hz, positive flexes) where the \
+         torque profile over swing time (a B-spline of 8 coefficients with a roughness and size \
+         penalty, the weight with the lowest BIC) fitted by forward simulation on top of the baseline, per joint; dots: the joint's inverse-dynamics remainder (6 Hz, positive flexes) where the \
          filter's end effects and the knee-lock leave it alone.</p>\
-         <table><tr><th>profile</th><th>coefficients</th><th>RMS</th><th>ΔBIC</th></tr>",
+         <table><tr><th>profile</th><th>penalty weight</th><th>effective parameters</th>\
+         <th>RMS</th><th>ΔBIC</th></tr>",
     );
     for f in &p.fits {
         let _ = write!(
             body,
-            "<tr><td>{}</td><td>{}</td><td>{:.3}°</td><td>{:.1}</td></tr>",
-            f.effect, f.coefficients, f.rms_deg, f.delta_bic
+            "<tr><td>{}</td><td>{} deg/(N m)</td><td>{:.1}</td><td>{:.3}°</td><td>{:.1}</td></tr>",
+            f.effect, f.penalty_weight, f.effective_params, f.rms_deg, f.delta_bic
         );
     }
     for f in &p.failed {
         let _ = write!(
             body,
-            "<tr><td>{}</td><td colspan=\"3\">not fitted: {}</td></tr>",
+            "<tr><td>{}</td><td colspan=\"4\">not fitted: {}</td></tr>",
             escape(&f.effect),
             escape(&f.error)
         );
@@ -43,7 +44,7 @@ pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
         let (tt, tr): (Vec<f64>, Vec<f64>) = trusted.into_iter().unzip();
         let all = [
             series(
-                format!("{} ({} coefficients)", f.effect, f.coefficients),
+                format!("{} (penalty weight {})", f.effect, f.penalty_weight),
                 WITH,
                 &f.time_s,
                 [&f.torque_nm; 3],

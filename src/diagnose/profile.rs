@@ -1,33 +1,62 @@
 //! The fallback of a diagnosis no built-in effect explains: the torque the data ask
-//! for. For the hip and the knee, a smooth torque profile over swing time
-//! ([`crate::effects::profile`]) is fitted by forward simulation on top of the
-//! baseline, for each count in [`COUNTS`], started from the least-squares profile of the
-//! joint's inverse-dynamics remainder; the count with the lowest BIC is kept.
+//! for. For the hip and the knee, a penalised smooth torque profile over swing time
+//! ([`crate::effects::profile`], a P-spline) is fitted by forward simulation on top of
+//! the baseline, started from the least-squares profile of the joint's
+//! inverse-dynamics remainder, for each penalty weight of [`PENALTY_WEIGHTS`]; the
+//! weight with the lowest BIC (on the effective parameter count) is kept.
 
 use super::FailedCandidate;
 use crate::effects::ModelInputs;
-use crate::effects::profile::{ProfileJoint, TorqueProfile, least_squares};
-use crate::fit::{FitReport, Method, Problem, fit};
+use crate::effects::profile::{
+    PENALISED_COEFFICIENTS, ProfileJoint, TorqueProfile, least_squares, penalty_matrix,
+    penalty_row_count, penalty_rows,
+};
+use crate::fit::{
+    BudgetExhausted, FitError, FitReport, FreeParam, LeastSquares, Method, Problem, ProblemError,
+    Target, bic, jacobian, optimise,
+};
 use crate::inverse::screen::trusted_samples;
-use crate::inverse::{DEFAULT_CUTOFF_HZ, Kinematics, ModelUnderTest, swing_torques};
+use crate::inverse::{DEFAULT_CUTOFF_HZ, InverseError, Kinematics, ModelUnderTest, swing_torques};
 use crate::model::walker::{KNEE, Leg};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::sync::Arc;
+use thiserror::Error;
 
-/// The coefficient counts tried per joint (the one with the lowest BIC is kept).
-pub const COUNTS: [usize; 4] = [3, 4, 5, 6];
+/// The penalty weights tried per joint (degrees of residual per N m between
+/// neighbouring coefficients and per N m of each coefficient), from a profile free to
+/// follow a 60 ms burst to a broad one. (On the synthetic tests the BIC chose 0.1–0.4;
+/// 0.8 was never chosen, nor an unpenalised single cubic, so neither is tried.)
+pub const PENALTY_WEIGHTS: [f64; 3] = [0.1, 0.2, 0.4];
+
+/// Why a torque profile was not fitted.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ProfileError {
+    #[error("no inverse dynamics: {0}")]
+    Inverse(#[from] InverseError),
+    #[error("{trusted} trusted samples are too few for a profile of {coefficients} coefficients")]
+    TooFewSamples { trusted: usize, coefficients: usize },
+    #[error(transparent)]
+    Fit(#[from] FitError),
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+}
 
 /// One joint's fitted profile, with the inverse-dynamics remainder it is drawn against.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProfileFit {
     pub effect: &'static str,
-    /// The count of [`COUNTS`] whose fit has the lowest BIC.
     pub coefficients: usize,
+    /// The weight of [`PENALTY_WEIGHTS`] whose fit has the lowest BIC (deg per N m).
+    pub penalty_weight: f64,
+    /// The effective number of free parameters, tr[(JᵀJ + P)⁻¹ JᵀJ], the baseline's
+    /// included: what the penalty leaves of the coefficients' freedom.
+    pub effective_params: f64,
     pub span_s: f64,
     /// The fitted B-spline coefficients (N m).
     pub values_nm: Vec<f64>,
     pub rms_deg: f64,
-    /// Against the baseline fit (negative: better).
+    /// Against the baseline fit (negative: better), on the effective parameter count.
     pub delta_bic: f64,
     /// From the first sample (s).
     pub time_s: Vec<f64>,
@@ -36,7 +65,7 @@ pub struct ProfileFit {
     /// The joint's inverse-dynamics remainder under the baseline model (N m; 6 Hz).
     pub remainder_nm: Vec<f64>,
     /// The samples whose remainder the filter's end effects and the knee-lock leave
-    /// alone (the ones the coefficient count was chosen on).
+    /// alone (the ones the starting profile is fitted through).
     pub trusted: Vec<bool>,
 }
 
@@ -47,19 +76,23 @@ pub struct TorqueProfiles {
     pub failed: Vec<FailedCandidate>,
 }
 
-type Remainders = (Vec<f64>, [(Vec<f64>, Vec<bool>); 2], Option<f64>);
+/// A joint's inverse-dynamics remainder and the samples it is trusted on.
+struct Remainder {
+    torque_nm: Vec<f64>,
+    trusted: Vec<bool>,
+}
 
-/// The inverse-dynamics remainder of `base`'s data under its model, per joint, with
-/// the trusted samples of each joint (the knee's end at its lock), the sample times
-/// from the first sample and the measured knee-lock (s from the first sample).
-fn remainders(base: &Problem) -> Result<Remainders, String> {
-    let kin = Kinematics::of(&base.data, Some(DEFAULT_CUTOFF_HZ)).map_err(|e| e.to_string())?;
+/// The inverse dynamics of `base`'s data under its model: the sample times from the
+/// first sample, the hip's and the knee's remainders (the knee's trusted samples end
+/// at its lock) and the measured knee-lock (s from the first sample).
+fn remainders(base: &Problem) -> Result<(Vec<f64>, [Remainder; 2], Option<f64>), InverseError> {
+    let kin = Kinematics::of(&base.data, Some(DEFAULT_CUTOFF_HZ))?;
     let inputs = ModelInputs {
         params: base.params,
         layout: base.layout.clone(),
     };
-    let model = ModelUnderTest::new(&inputs, &base.effects).map_err(|e| e.to_string())?;
-    let s = swing_torques(&kin, &model, Leg::Right).map_err(|e| e.to_string())?;
+    let model = ModelUnderTest::new(&inputs, &base.effects)?;
+    let s = swing_torques(&kin, &model, Leg::Right)?;
     let trusted = trusted_samples(&kin);
     let mut knee_trusted = trusted.clone();
     if let Some(l) = kin.knee_lock {
@@ -68,40 +101,93 @@ fn remainders(base: &Problem) -> Result<Remainders, String> {
     let t0 = kin.time_s[0];
     let time: Vec<f64> = kin.time_s.iter().map(|t| t - t0).collect();
     let lock_s = kin.knee_lock.map(|l| time[l]);
-    Ok((
-        time,
-        [
-            (s.remainder_nm.hip, trusted),
-            (s.remainder_nm.knee, knee_trusted),
-        ],
-        lock_s,
-    ))
+    let hip = Remainder {
+        torque_nm: s.remainder_nm.hip,
+        trusted,
+    };
+    let knee = Remainder {
+        torque_nm: s.remainder_nm.knee,
+        trusted: knee_trusted,
+    };
+    Ok((time, [hip, knee], lock_s))
 }
 
-/// Fit one joint's profile of `k` coefficients over `span_s` on top of the baseline,
-/// started from the least-squares profile of the joint's remainder.
-#[allow(clippy::too_many_arguments)]
+/// A problem's residuals with the profile's penalty rows appended: the penalised
+/// least-squares problem Levenberg–Marquardt solves as it solves any other.
+struct Penalised<'a> {
+    problem: &'a Problem,
+    /// The profile's coefficients' places among the free parameters, in order.
+    coefficients: Vec<usize>,
+    weight: f64,
+}
+
+impl LeastSquares for Penalised<'_> {
+    fn free(&self) -> &[FreeParam] {
+        &self.problem.free
+    }
+    fn residual_count(&self) -> usize {
+        self.problem.residual_count() + penalty_row_count(self.coefficients.len())
+    }
+    fn try_residuals(&self, x: &[f64]) -> Option<Vec<f64>> {
+        let mut r = self.problem.try_residuals(x)?;
+        let c: Vec<f64> = self.coefficients.iter().map(|&i| x[i]).collect();
+        r.extend(penalty_rows(&c, self.weight));
+        Some(r)
+    }
+    fn exhausted(&self) -> Option<BudgetExhausted> {
+        self.problem.exhausted()
+    }
+}
+
+/// The effective parameter count tr[(JᵀJ + P)⁻¹ JᵀJ] at `x` of a problem whose
+/// coefficients at `coefficients` carry the penalty of weight `weight`.
+fn effective_params(
+    p: &Problem,
+    x: &[f64],
+    coefficients: &[usize],
+    weight: f64,
+) -> Result<f64, ProblemError> {
+    let j = jacobian(p, x)?;
+    let jtj = j.transpose() * j;
+    let penalty = penalty_matrix(coefficients.len(), weight);
+    let mut a = jtj.clone();
+    for (r, &i) in coefficients.iter().enumerate() {
+        for (c, &k) in coefficients.iter().enumerate() {
+            a[(i, k)] += penalty[(r, c)];
+        }
+    }
+    // A pseudo-inverse: a baseline parameter the data do not see adds nothing. (It
+    // fails only for a negative tolerance; then count every parameter.)
+    let tolerance = 1e-12 * a.norm();
+    Ok(a.pseudo_inverse(tolerance)
+        .map_or(x.len() as f64, |inverse| (inverse * jtj).trace()))
+}
+
+/// Fit one joint's penalised profile at `weight` over `span_s` on top of the
+/// baseline, started from the least-squares profile of the joint's remainder.
 fn fit_joint(
     base: &Problem,
     base_fit: &FitReport,
     joint: ProfileJoint,
-    k: usize,
+    weight: f64,
     span_s: f64,
     time_s: &[f64],
-    remainder: &[f64],
-    trusted: &[bool],
-) -> Result<ProfileFit, String> {
+    remainder: &Remainder,
+) -> Result<ProfileFit, ProfileError> {
+    let k = PENALISED_COEFFICIENTS;
     let (t, r): (Vec<f64>, Vec<f64>) = time_s
         .iter()
-        .zip(remainder)
-        .zip(trusted)
+        .zip(&remainder.torque_nm)
+        .zip(&remainder.trusted)
         .filter(|(_, ok)| **ok)
         .map(|((t, r), _)| (*t, *r))
         .unzip();
-    let start = least_squares(k, &t, &r, span_s)
-        .ok_or_else(|| format!("{} trusted samples are too few for a profile", t.len()))?;
-    let profile = TorqueProfile::new(joint, k, span_s);
-    let mut p = super::with_effect(base, &base_fit.fitted, std::sync::Arc::new(profile));
+    let start = least_squares(k, &t, &r, span_s).ok_or(ProfileError::TooFewSamples {
+        trusted: t.len(),
+        coefficients: k,
+    })?;
+    let shape = Arc::new(TorqueProfile::new(joint, k, span_s));
+    let mut p = super::with_effect(base, &base_fit.fitted, shape.clone());
     let last = p.effects.len() - 1;
     let bounds = &p.effects[last].effect.params()[..k];
     let starts: Vec<f64> = start
@@ -110,21 +196,38 @@ fn fit_joint(
         .map(|(c, b)| c.clamp(b.lower, b.upper))
         .collect();
     p.effects[last].values[..k].copy_from_slice(&starts);
-    let rep = fit(&p, Method::LevenbergMarquardt).map_err(|e| e.to_string())?;
-    let fitted = p.apply(&rep.fitted).map_err(|e| e.to_string())?;
-    let values = fitted.effects[last].values.clone();
-    let shape = TorqueProfile::new(joint, k, span_s);
+    let coefficients: Vec<usize> = (0..p.free.len())
+        .filter(|&i| matches!(p.free[i].target, Target::Effect(e, c) if e == last && c < k))
+        .collect();
+    let metered = p.metered();
+    let penalised = Penalised {
+        problem: &metered,
+        coefficients,
+        weight,
+    };
+    let out = optimise(&penalised, metered.start(), Method::LevenbergMarquardt);
+    if let Some(e) = metered.exhausted() {
+        return Err(FitError::from(e).into());
+    }
+    let residuals = p.residuals(&out.x)?;
+    let n_obs = residuals.len();
+    let rss: f64 = residuals.iter().map(|v| v * v).sum();
+    let edf = effective_params(&p, &out.x, &penalised.coefficients, weight)?;
+    let fitted = p.apply(&out.x)?;
+    let values = &fitted.effects[last].values;
     Ok(ProfileFit {
         effect: joint.effect_name(),
         coefficients: k,
+        penalty_weight: weight,
+        effective_params: edf,
         span_s,
         values_nm: values[..k].to_vec(),
-        rms_deg: rep.rms_deg,
-        delta_bic: rep.bic - base_fit.bic,
+        rms_deg: (rss / n_obs as f64).sqrt(),
+        delta_bic: bic(rss, n_obs, 0) + edf * (n_obs as f64).ln() - base_fit.bic,
         time_s: time_s.to_vec(),
-        torque_nm: time_s.iter().map(|t| shape.torque(&values, *t)).collect(),
-        remainder_nm: remainder.to_vec(),
-        trusted: trusted.to_vec(),
+        torque_nm: time_s.iter().map(|t| shape.torque(values, *t)).collect(),
+        remainder_nm: remainder.torque_nm.clone(),
+        trusted: remainder.trusted.clone(),
     })
 }
 
@@ -132,63 +235,54 @@ fn fit_joint(
 /// `base`, fitted in parallel.
 pub fn fit_profiles(base: &Problem, base_fit: &FitReport) -> TorqueProfiles {
     let joints = [ProfileJoint::Hip, ProfileJoint::Knee];
-    let failed_all = |error: String| TorqueProfiles {
-        fits: Vec::new(),
-        failed: joints
-            .iter()
-            .map(|j| FailedCandidate {
-                effect: j.effect_name().to_string(),
-                error: error.clone(),
-            })
-            .collect(),
-    };
     let (time, per_joint, knee_lock_s) = match remainders(base) {
         Ok(r) => r,
-        Err(e) => return failed_all(format!("no inverse dynamics: {e}")),
+        Err(e) => {
+            let error = ProfileError::from(e).to_string();
+            let failed = joints.iter().map(|j| FailedCandidate {
+                effect: j.effect_name().to_string(),
+                error: error.clone(),
+            });
+            return TorqueProfiles {
+                fits: Vec::new(),
+                failed: failed.collect(),
+            };
+        }
     };
     // The hip's profile spans the swing, the knee's the swing until the measured lock
     // (after which the lock, not the profile, holds the knee).
     let span_s = time[time.len() - 1];
     let knee_span_s = knee_lock_s.unwrap_or(span_s);
-    // Every (joint, count) pair in parallel; per joint the count with the lowest BIC.
-    let tries: Vec<(ProfileJoint, usize)> = joints
+    // Every (joint, weight) pair in parallel; per joint the weight with the lowest BIC.
+    let tries: Vec<(ProfileJoint, f64)> = joints
         .iter()
-        .flat_map(|&j| COUNTS.map(|k| (j, k)))
+        .flat_map(|&j| PENALTY_WEIGHTS.map(|w| (j, w)))
         .collect();
-    let fits: Vec<Result<ProfileFit, String>> = tries
+    let fits: Vec<Result<ProfileFit, ProfileError>> = tries
         .par_iter()
-        .map(|&(j, k)| {
-            let (r, trusted) = &per_joint[usize::from(j.index() == KNEE)];
-            let span_s = if j == ProfileJoint::Knee {
-                knee_span_s
-            } else {
-                span_s
-            };
-            fit_joint(base, base_fit, j, k, span_s, &time, r, trusted)
+        .map(|&(j, w)| {
+            let knee = j.index() == KNEE;
+            let span = if knee { knee_span_s } else { span_s };
+            fit_joint(base, base_fit, j, w, span, &time, &per_joint[usize::from(knee)])
         })
         .collect();
-    let outcomes = joints.iter().map(|&j| {
+    let mut out = TorqueProfiles::default();
+    for j in joints {
         let mine = tries.iter().zip(&fits).filter(|((jj, _), _)| *jj == j);
         let best = mine
             .clone()
             .filter_map(|(_, f)| f.as_ref().ok())
             .min_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
         match best {
-            Some(f) => Ok(f.clone()),
-            None => Err(FailedCandidate {
+            Some(f) => out.fits.push(f.clone()),
+            None => out.failed.push(FailedCandidate {
                 effect: j.effect_name().to_string(),
                 error: mine
-                    .filter_map(|(_, f)| f.as_ref().err().cloned())
+                    .filter_map(|(_, f)| f.as_ref().err())
+                    .map(ToString::to_string)
                     .next()
                     .unwrap_or_default(),
             }),
-        }
-    });
-    let mut out = TorqueProfiles::default();
-    for o in outcomes {
-        match o {
-            Ok(f) => out.fits.push(f),
-            Err(f) => out.failed.push(f),
         }
     }
     out.fits.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));

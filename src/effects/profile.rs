@@ -5,9 +5,10 @@
 //! coefficients c_1 … c_K (N m, positive flexes the joint) over the span T (s from the
 //! first sample; the swing's duration). At t ≤ 0 the torque is c_1, at t ≥ T it is c_K.
 //! All coefficients at 0 is the baseline; the span is not fitted. A diagnosis fits
-//! the coefficients by forward simulation like any other effect, for a few K, started
-//! from the least-squares profile of the inverse-dynamics remainder
-//! ([`least_squares`]), and keeps the K with the lowest BIC.
+//! [`PENALISED_COEFFICIENTS`] coefficients by forward simulation like any other
+//! effect, started from the least-squares profile of the inverse-dynamics remainder
+//! ([`least_squares`]), with a roughness and size penalty on the coefficients
+//! ([`penalty_rows`]) whose weight the BIC chooses: a penalised spline (P-spline).
 
 use super::{Effect, EffectParam};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -16,6 +17,9 @@ use std::sync::Arc;
 /// The fewest and most coefficients a profile has.
 pub const MIN_COEFFICIENTS: usize = 3;
 pub const MAX_COEFFICIENTS: usize = 8;
+/// Coefficients of the penalised profile a diagnosis fits: enough for a burst of tens of
+/// milliseconds in a swing of 0.3–0.5 s; the penalty, not the count, sets its smoothness.
+pub const PENALISED_COEFFICIENTS: usize = MAX_COEFFICIENTS;
 /// Coefficients of a profile given by name (`--add hip_torque_profile`).
 pub const DEFAULT_COEFFICIENTS: usize = 5;
 /// The span of a profile given by name (s): a typical swing.
@@ -178,6 +182,38 @@ pub fn least_squares(k: usize, time_s: &[f64], torque_nm: &[f64], span_s: f64) -
     Some(c.iter().copied().collect())
 }
 
+/// The penalty of coefficients `c` at `weight` (degrees per N m) as extra residual
+/// rows of a least-squares fit: `weight · (c_{k+1} − c_k)` for each neighbouring pair
+/// (a first-difference roughness penalty, Eilers & Marx 1996) and `weight · c_k` for
+/// each coefficient (a ridge toward the baseline's zero torque). Where the measured
+/// angles do not constrain the torque (its first tens of milliseconds trade with the
+/// free toe-off velocities, its last fifth has no time left to move the leg) the
+/// profile then stays level with its neighbours and small instead of wandering.
+pub fn penalty_rows(c: &[f64], weight: f64) -> impl Iterator<Item = f64> + '_ {
+    let roughness = c.windows(2).map(move |w| weight * (w[1] - w[0]));
+    roughness.chain(c.iter().map(move |v| weight * v))
+}
+
+/// How many rows [`penalty_rows`] gives for `k` coefficients.
+pub fn penalty_row_count(k: usize) -> usize {
+    2 * k - 1
+}
+
+/// The Hessian of the penalty's sum of squares over the coefficients, halved:
+/// `weight² (DᵀD + I)` with D the first-difference matrix (the `P` of the effective
+/// parameter count tr[(JᵀJ + P)⁻¹ JᵀJ]).
+pub fn penalty_matrix(k: usize, weight: f64) -> DMatrix<f64> {
+    let mut d = DMatrix::zeros(penalty_row_count(k), k);
+    for i in 0..k - 1 {
+        d[(i, i)] = -weight;
+        d[(i, i + 1)] = weight;
+    }
+    for i in 0..k {
+        d[(k - 1 + i, i)] = weight;
+    }
+    d.transpose() * d
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,6 +230,16 @@ mod tests {
             assert_eq!(basis(k, 1.0)[k - 1], 1.0);
             assert_eq!(basis(k, 2.0)[k - 1], 1.0);
         }
+    }
+
+    #[test]
+    fn the_penalty_matrix_is_the_rows_sum_of_squares() {
+        let c = [1.0, -2.0, 4.0, 0.5];
+        let rows: f64 = penalty_rows(&c, 0.3).map(|r| r * r).sum();
+        let v = DVector::from_column_slice(&c);
+        let quadratic = (v.transpose() * penalty_matrix(4, 0.3) * &v)[0];
+        assert!((rows - quadratic).abs() < 1e-12, "{rows} {quadratic}");
+        assert_eq!(penalty_rows(&c, 0.3).count(), penalty_row_count(4));
     }
 
     #[test]
