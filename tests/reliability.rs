@@ -19,7 +19,7 @@ use walkcycle::data::*;
 use walkcycle::diagnose::diagnose;
 use walkcycle::effects::{Effect, EffectParam, ModelInputs, builtin};
 use walkcycle::fit::{Budget, FitError, Method, Problem, fit};
-use walkcycle::model::Params;
+use walkcycle::model::{ParamError, Params};
 use walkcycle::requests::{FitRequest, RequestErrorKind, fit_document, run_diagnosis, run_fit};
 
 fn trial2_path() -> PathBuf {
@@ -349,7 +349,8 @@ fn accepted_findings_come_back_as_warnings() {
     assert!(check(&m, &Rules::default()).is_err());
 }
 
-/// An effect whose model cannot be built at any value: its fit must fail.
+/// An effect whose model cannot be built at any value (it sets the shank's mass
+/// fraction out of range): its fit must fail.
 #[derive(Debug)]
 struct Broken(Vec<EffectParam>);
 
@@ -363,8 +364,8 @@ impl Effect for Broken {
     fn params(&self) -> &[EffectParam] {
         &self.0
     }
-    fn apply(&self, _: &[f64], _: &mut ModelInputs) -> Result<(), String> {
-        Err("this effect cannot be simulated".into())
+    fn apply(&self, _: &[f64], m: &mut ModelInputs) -> Result<(), ParamError> {
+        m.params.set("M3_frac", 5.0)
     }
 }
 
@@ -387,7 +388,11 @@ fn a_candidate_whose_fit_fails_stays_in_the_diagnosis_with_its_error() {
     assert_eq!(d.candidates.len(), 1);
     assert_eq!(d.failed_candidates.len(), 1);
     assert_eq!(d.failed_candidates[0].effect, "broken");
-    assert!(d.failed_candidates[0].error.contains("cannot be simulated"));
+    let error = &d.failed_candidates[0].error;
+    assert!(
+        error.contains("effect broken: parameter M3_frac = 5 is out of range"),
+        "{error}"
+    );
     assert_eq!(d.verdict.not_evaluated, vec!["broken".to_string()]);
     assert!(
         d.verdict.message.contains("broken"),

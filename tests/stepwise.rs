@@ -116,14 +116,18 @@ fn two_hidden_effects_are_both_named_and_explain_the_data() {
 }
 
 #[test]
-fn a_hidden_effect_on_real_segments_is_found_against_them_and_the_segments_first_against_the_thesis()
- {
+fn a_hidden_effect_on_real_segments_is_found_against_them_and_both_against_the_thesis() {
     let realistic = ModelConfig::default()
         .with_preset("realistic-segments")
         .unwrap()
         .params;
     let thesis = walkcycle::model::Params::default();
-    for (seed, effect, value) in [(21, "hip_stiffness", 15.0), (22, "knee_viscosity", 0.6)] {
+    for (seed, effect, value) in [
+        (21, "hip_stiffness", 15.0),
+        (22, "knee_viscosity", 0.6),
+        (23, "hip_stiffness", 15.0),
+        (24, "knee_viscosity", 0.6),
+    ] {
         let s = data(seed, &[(effect, value)], Some(realistic));
         // Against the realistic segments themselves: the hidden effect, in one step.
         let d = stepwise(&s, &realistic);
@@ -133,6 +137,7 @@ fn a_hidden_effect_on_real_segments_is_found_against_them_and_the_segments_first
             names(sw),
             sw.conclusion
         );
+        eprintln!("{what}");
         check_steps(sw, &what);
         assert_eq!(names(sw), [effect], "{what}");
         assert!(
@@ -140,23 +145,31 @@ fn a_hidden_effect_on_real_segments_is_found_against_them_and_the_segments_first
             "{what}: final {}",
             sw.final_rms_deg
         );
-        // Against the thesis's point masses: what is missing first is the segments'
-        // inertia (the hidden effect itself then trades against mass effects on one
-        // swing, docs/diagnose.md).
+        // Against the thesis's point masses: the segments (the blend toward the
+        // published ones) and the hidden effect, to the noise.
         let d = stepwise(&s, &thesis);
         let sw = path_of(&d);
         let what = format!(
-            "seed {seed}, thesis baseline: path {:?} ({})",
+            "seed {seed}, thesis baseline: path {:?} ({}), RMS {:?} -> {:.3}",
             names(sw),
-            sw.conclusion
+            sw.conclusion,
+            sw.path.iter().map(|p| p.rms_deg_before).collect::<Vec<_>>(),
+            sw.final_rms_deg
         );
+        eprintln!("{what}");
         check_steps(sw, &what);
-        assert_eq!(sw.path[0].effect, "segment_inertia", "{what}");
+        for truth in ["realistic_segments", effect] {
+            assert!(names(sw).contains(&truth), "{what}");
+        }
+        // The blend reaches the published segments.
+        let last = sw.path.last().unwrap();
+        let fraction = &last.params["realistic_segments"]["fraction"];
+        eprintln!("seed {seed}: fraction {:.3} (standard error {:?})", fraction.value, fraction.stderr);
+        assert!((fraction.value - 1.0).abs() < 0.15, "{what}: fraction {}", fraction.value);
         assert!(
-            sw.path[0].rms_deg_after < 0.5 * sw.path[0].rms_deg_before,
-            "{what}: {} -> {}",
-            sw.path[0].rms_deg_before,
-            sw.path[0].rms_deg_after
+            sw.final_rms_deg <= 1.25 * NOISE_DEG,
+            "{what}: final {}",
+            sw.final_rms_deg
         );
     }
 }

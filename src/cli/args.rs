@@ -391,7 +391,7 @@ pub fn param_table_text() -> String {
             .map(String::from)
             .to_vec(),
     ];
-    for e in crate::effects::builtin_names()
+    for e in crate::effects::all_builtin_names()
         .into_iter()
         .filter_map(crate::effects::builtin)
     {

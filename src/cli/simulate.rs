@@ -134,7 +134,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), String> {
         params: cfg.params,
         layout: cfg.layout.clone(),
     };
-    apply_all(&effects, &mut model, &mut Observation::default())?;
+    apply_all(&effects, &mut model, &mut Observation::default()).map_err(|e| e.to_string())?;
     let walker = Model {
         params: model.params,
         layout: model.layout,

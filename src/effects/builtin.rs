@@ -1,7 +1,9 @@
 //! The built-in effects.
 
 use super::profile::{DEFAULT_COEFFICIENTS, DEFAULT_SPAN_S, ProfileJoint, TorqueProfile};
+use super::segments::SegmentBlend;
 use super::{Effect, EffectParam, ModelInputs, Observation};
+use crate::model::ParamError;
 use crate::model::walker::{AddedMass, Leg, Segment};
 use nalgebra::Vector3;
 use std::sync::Arc;
@@ -28,7 +30,7 @@ fn param(
     }
 }
 
-const NAMES: [&str; 18] = [
+const NAMES: [&str; 19] = [
     "hip_viscosity",
     "knee_viscosity",
     "ankle_viscosity",
@@ -37,6 +39,7 @@ const NAMES: [&str; 18] = [
     "shank_mass",
     "thigh_mass",
     "segment_inertia",
+    "realistic_segments",
     "hip_stiffness",
     "knee_stiffness",
     "hip_torque",
@@ -49,8 +52,16 @@ const NAMES: [&str; 18] = [
     "time_shift",
 ];
 
+/// The diagnosis's candidates.
 pub fn builtin_names() -> Vec<&'static str> {
     NAMES.to_vec()
+}
+
+/// Every effect [`builtin`] knows: the candidates and the torque profiles a diagnosis
+/// falls back to.
+pub fn all_builtin_names() -> Vec<&'static str> {
+    let profiles = [ProfileJoint::Hip, ProfileJoint::Knee].map(ProfileJoint::effect_name);
+    NAMES.iter().copied().chain(profiles).collect()
 }
 
 pub fn builtin(name: &str) -> Option<Arc<dyn Effect>> {
@@ -67,6 +78,7 @@ pub fn builtin(name: &str) -> Option<Arc<dyn Effect>> {
         "shank_mass" => Arc::new(MassScale::new(name, Segment::Shank)),
         "thigh_mass" => Arc::new(MassScale::new(name, Segment::Thigh)),
         "segment_inertia" => Arc::new(Inertia::new()),
+        "realistic_segments" => Arc::new(SegmentBlend::new()),
         "hip_stiffness" => Arc::new(Stiffness::new(name, 0)),
         "knee_stiffness" => Arc::new(Stiffness::new(name, 1)),
         "hip_torque" => Arc::new(HipTorque::new()),
@@ -121,7 +133,7 @@ impl Effect for Viscosity {
     fn params(&self) -> &[EffectParam] {
         &self.params
     }
-    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), String> {
+    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), ParamError> {
         let p = &mut m.params;
         match self.name {
             "hip_viscosity" => p.b2 += v[0],
@@ -173,7 +185,7 @@ impl Effect for PointMass {
     fn params(&self) -> &[EffectParam] {
         &self.params
     }
-    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), String> {
+    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), ParamError> {
         if v[0] > 0.0 {
             m.layout.added.push(AddedMass {
                 leg: Leg::Right,
@@ -219,13 +231,13 @@ impl Effect for MassScale {
     fn params(&self) -> &[EffectParam] {
         &self.params
     }
-    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), String> {
+    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), ParamError> {
         let p = &mut m.params;
         let (name, base) = match self.segment {
             Segment::Shank => ("M3_frac", p.shank_mass_frac),
             Segment::Thigh => ("M2_frac", p.thigh_mass_frac),
         };
-        p.set(name, base * v[0]).map_err(|e| e.to_string())
+        p.set(name, base * v[0])
     }
 }
 
@@ -255,14 +267,12 @@ impl Effect for Inertia {
     fn params(&self) -> &[EffectParam] {
         &self.params
     }
-    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), String> {
+    fn apply(&self, v: &[f64], m: &mut ModelInputs) -> Result<(), ParamError> {
         let p = &mut m.params;
         let thigh = p.thigh_gyration_frac.hypot(v[0]);
         let shank = p.shank_gyration_frac.hypot(v[0]);
-        p.set("thigh_gyration_frac", thigh)
-            .map_err(|e| e.to_string())?;
+        p.set("thigh_gyration_frac", thigh)?;
         p.set("shank_gyration_frac", shank)
-            .map_err(|e| e.to_string())
     }
 }
 

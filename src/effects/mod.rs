@@ -6,16 +6,27 @@
 mod builtin;
 pub mod file;
 pub mod profile;
+pub mod segments;
 mod user;
 
-pub use builtin::{builtin, builtin_names};
+pub use builtin::{all_builtin_names, builtin, builtin_names};
 pub use user::ExpressionEffect;
 
-use crate::model::Params;
 use crate::model::walker::Layout;
+use crate::model::{ParamError, Params};
 use nalgebra::Vector3;
 use std::fmt::Debug;
 use std::sync::Arc;
+
+/// Why an effect could not be applied to the model: the parameter it set left its
+/// range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("effect {effect}: {source}")]
+pub struct EffectError {
+    pub effect: String,
+    #[source]
+    pub source: ParamError,
+}
 
 /// One parameter of an effect.
 #[derive(Debug, Clone)]
@@ -67,8 +78,9 @@ pub trait Effect: Debug + Send + Sync {
     fn name(&self) -> &str;
     fn description(&self) -> &str;
     fn params(&self) -> &[EffectParam];
-    /// Change parameters or bodies (masses, inertias, viscosities).
-    fn apply(&self, _values: &[f64], _model: &mut ModelInputs) -> Result<(), String> {
+    /// Change parameters or bodies (masses, inertias, viscosities); fails only where a
+    /// parameter it sets leaves its range.
+    fn apply(&self, _values: &[f64], _model: &mut ModelInputs) -> Result<(), ParamError> {
         Ok(())
     }
     /// Whether [`torques`](Self::torques) contributes anything.
@@ -125,9 +137,14 @@ pub fn apply_all(
     effects: &[ActiveEffect],
     model: &mut ModelInputs,
     observation: &mut Observation,
-) -> Result<(), String> {
+) -> Result<(), EffectError> {
     for a in effects {
-        a.effect.apply(&a.values, model)?;
+        a.effect
+            .apply(&a.values, model)
+            .map_err(|source| EffectError {
+                effect: a.effect.name().to_string(),
+                source,
+            })?;
         a.effect.observe(&a.values, observation);
     }
     Ok(())
@@ -205,7 +222,7 @@ pub fn by_name(name: &str) -> Result<Arc<dyn Effect>, String> {
     builtin(name).ok_or_else(|| {
         format!(
             "unknown effect '{name}' (built-in: {})",
-            builtin_names().join(", ")
+            all_builtin_names().join(", ")
         )
     })
 }

@@ -16,8 +16,8 @@ pub enum ProblemError {
     #[error("{param}; initial-state names: {}", crate::fit::INITIAL_STATE_NAMES.join(", "))]
     UnknownFree { param: ParamError },
     /// An effect could not be applied to the model.
-    #[error("{0}")]
-    Effect(String),
+    #[error(transparent)]
+    Effect(#[from] crate::effects::EffectError),
     #[error(transparent)]
     Sim(#[from] SimError),
     /// The evaluation or wall-clock budget ran out while the model was simulated.

@@ -267,8 +267,7 @@ impl Problem {
         }
         let mut model = ModelInputs { params: p, layout };
         let mut observation = Observation::default();
-        crate::effects::apply_all(&effects, &mut model, &mut observation)
-            .map_err(ProblemError::Effect)?;
+        crate::effects::apply_all(&effects, &mut model, &mut observation)?;
         model.params.validate()?;
         if self.anchor == Anchor::ToeOnFloor {
             gait.q0_rad[0] = toe_on_floor_theta(&model.params, gait.q0_rad[1], gait.q0_rad[2])?;

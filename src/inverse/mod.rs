@@ -23,7 +23,7 @@ pub mod reference;
 pub mod screen;
 
 use crate::data::Measurement;
-use crate::effects::{ActiveEffect, ModelInputs, Observation};
+use crate::effects::{ActiveEffect, EffectError, ModelInputs, Observation, apply_all};
 use crate::model::dynamics::joint_torques;
 use crate::model::walker::{ANKLE, HIP, KNEE, Leg, Walker};
 use crate::signal::{MIN_SAMPLES, SignalError, sample_rate_hz, smooth_and_differentiate};
@@ -55,8 +55,8 @@ pub enum InverseError {
     },
     #[error("the model's joints do not span its coordinates (no unique joint torques)")]
     Singular,
-    #[error("effect {effect}: {message}")]
-    Effect { effect: String, message: String },
+    #[error(transparent)]
+    Effect(#[from] EffectError),
     #[error("the torque at t = {time_s} s is not finite ({what})")]
     NonFinite { time_s: f64, what: &'static str },
 }
@@ -201,15 +201,7 @@ impl<'a> ModelUnderTest<'a> {
     pub fn new(inputs: &ModelInputs, effects: &'a [ActiveEffect]) -> Result<Self, InverseError> {
         let mut model = inputs.clone();
         let mut observation = Observation::default();
-        for a in effects {
-            a.effect
-                .apply(&a.values, &mut model)
-                .map_err(|message| InverseError::Effect {
-                    effect: a.effect.name().to_string(),
-                    message,
-                })?;
-            a.effect.observe(&a.values, &mut observation);
-        }
+        apply_all(effects, &mut model, &mut observation)?;
         Ok(Self {
             walker: Walker::build(&model.params, &model.layout, Leg::Left),
             effects,
