@@ -40,7 +40,6 @@ const NAMES: [&str; 19] = [
     "shank_mass",
     "thigh_mass",
     "segment_inertia",
-    "realistic_segments",
     "hip_stiffness",
     "knee_stiffness",
     "hip_torque",
@@ -51,6 +50,8 @@ const NAMES: [&str; 19] = [
     "offset_sigma",
     "offset_phi",
     "time_shift",
+    // Last, so that adding it left the earlier candidates' seeded tests as they were.
+    "realistic_segments",
 ];
 
 /// The diagnosis's candidates.
