@@ -23,7 +23,7 @@ pub mod reference;
 pub mod screen;
 
 use crate::data::Measurement;
-use crate::effects::{ActiveEffect, ModelInputs, Observation};
+use crate::effects::{ActiveEffect, EffectError, ModelInputs, Observation, apply_all};
 use crate::model::Model;
 use crate::model::dynamics::joint_torques;
 use crate::model::walker::{ANKLE, HIP, KNEE, Leg, Walker};
@@ -56,8 +56,8 @@ pub enum InverseError {
     },
     #[error("the model's joints do not span its coordinates (no unique joint torques)")]
     Singular,
-    #[error("effect {effect}: {message}")]
-    Effect { effect: String, message: String },
+    #[error(transparent)]
+    Effect(#[from] EffectError),
     #[error("the torque at t = {time_s} s is not finite ({what})")]
     NonFinite { time_s: f64, what: &'static str },
 }
@@ -206,15 +206,7 @@ impl<'a> ModelUnderTest<'a> {
             layout: model.layout.clone(),
         };
         let mut observation = Observation::default();
-        for a in effects {
-            a.effect
-                .apply(&a.values, &mut inputs)
-                .map_err(|message| InverseError::Effect {
-                    effect: a.effect.name().to_string(),
-                    message,
-                })?;
-            a.effect.observe(&a.values, &mut observation);
-        }
+        apply_all(effects, &mut inputs, &mut observation)?;
         Ok(Self {
             walker: Model {
                 params: inputs.params,
