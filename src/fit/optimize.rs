@@ -203,8 +203,7 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
     let pars = problem
         .free()
         .iter()
-        .zip(x0)
-        .map(|(f, _)| {
+        .map(|f| {
             let mut p = MPPar::default();
             p.limited_low = f.lower.is_finite();
             p.limit_low = f.lower;
@@ -219,9 +218,9 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
     let mut config = MPConfig::new();
     // LM stops when the predicted relative fall of the sum of squares is below
     // ftol: near the optimum that fall is (δ/stderr)²/dof for a parameter δ away,
-    // so 1e-10 leaves every parameter within 1e-4 of its standard error of the
-    // optimum for up to 100 000 residuals (1e-12 spent a sixth of the evaluations
-    // on digits below that).
+    // so 1e-10 leaves every parameter within sqrt(1e-10 dof) standard errors of the
+    // optimum: 1.2e-4 for one swing's ~150 residuals, 1e-3 for 10 000 (1e-12 spent
+    // a sixth of a diagnosis's evaluations on digits below that).
     config.ftol = 1e-10;
     config.xtol = 1e-10;
     config.max_iter = max_iter;
