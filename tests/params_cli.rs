@@ -292,7 +292,10 @@ fn params_lists_every_effect_the_cli_accepts_the_torque_profiles_too() {
     let (code, text, err) = cli(&["params"]);
     assert_eq!(code, 0, "{err}");
     for name in walkcycle::effects::all_builtin_names() {
-        assert!(text.contains(&format!("{name}.")), "{name} missing:\n{text}");
+        assert!(
+            text.contains(&format!("{name}.")),
+            "{name} missing:\n{text}"
+        );
     }
     assert!(text.contains("hip_torque_profile.c5"), "{text}");
     assert!(text.contains("knee_torque_profile.span_s"), "{text}");

@@ -164,8 +164,15 @@ fn a_hidden_effect_on_real_segments_is_found_against_them_and_both_against_the_t
         // The blend reaches the published segments.
         let last = sw.path.last().unwrap();
         let fraction = &last.params["realistic_segments"]["fraction"];
-        eprintln!("seed {seed}: fraction {:.3} (standard error {:?})", fraction.value, fraction.stderr);
-        assert!((fraction.value - 1.0).abs() < 0.15, "{what}: fraction {}", fraction.value);
+        eprintln!(
+            "seed {seed}: fraction {:.3} (standard error {:?})",
+            fraction.value, fraction.stderr
+        );
+        assert!(
+            (fraction.value - 1.0).abs() < 0.15,
+            "{what}: fraction {}",
+            fraction.value
+        );
         assert!(
             sw.final_rms_deg <= 1.25 * NOISE_DEG,
             "{what}: final {}",

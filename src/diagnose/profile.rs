@@ -264,7 +264,15 @@ pub fn fit_profiles(base: &Problem, base_fit: &FitReport) -> TorqueProfiles {
         .map(|&(j, w)| {
             let knee = j.index() == KNEE;
             let span = if knee { knee_span_s } else { span_s };
-            fit_joint(base, base_fit, j, w, span, &time, &per_joint[usize::from(knee)])
+            fit_joint(
+                base,
+                base_fit,
+                j,
+                w,
+                span,
+                &time,
+                &per_joint[usize::from(knee)],
+            )
         })
         .collect();
     let mut out = TorqueProfiles::default();

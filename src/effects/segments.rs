@@ -24,18 +24,20 @@ pub struct SegmentBlend {
 impl SegmentBlend {
     pub fn new() -> Self {
         Self {
-            params: vec![EffectParam {
-                name: "fraction".into(),
-                unit: "1",
-                lower: 0.0,
-                upper: 1.5,
-                off: 0.0,
-                start: 0.5,
-                scale: 0.1,
-                free: true,
-                plausible: [0.0, 1.5],
-            }
-            .plausible(0.0, 1.2)],
+            params: vec![
+                EffectParam {
+                    name: "fraction".into(),
+                    unit: "1",
+                    lower: 0.0,
+                    upper: 1.5,
+                    off: 0.0,
+                    start: 0.5,
+                    scale: 0.1,
+                    free: true,
+                    plausible: [0.0, 1.5],
+                }
+                .plausible(0.0, 1.2),
+            ],
             published: published(),
         }
     }
@@ -49,7 +51,10 @@ impl Default for SegmentBlend {
 
 /// The `[params]` of the built-in preset [`PRESET`] (tested to parse).
 fn published() -> Vec<(String, f64)> {
-    let text = PRESETS.iter().find(|(n, _)| *n == PRESET).map_or("", |p| p.1);
+    let text = PRESETS
+        .iter()
+        .find(|(n, _)| *n == PRESET)
+        .map_or("", |p| p.1);
     let table: toml::Table = text.parse().unwrap_or_default();
     let params = table.get("params").and_then(toml::Value::as_table);
     params
@@ -81,7 +86,9 @@ impl Effect for SegmentBlend {
         for (name, target) in &self.published {
             let from = base.get(name)?;
             let value = if is_gyration(name) {
-                (from * from + f * (target * target - from * from)).max(0.0).sqrt()
+                (from * from + f * (target * target - from * from))
+                    .max(0.0)
+                    .sqrt()
             } else {
                 from + f * (target - from)
             };

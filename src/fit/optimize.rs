@@ -13,7 +13,7 @@ const FAILED_RESIDUAL_DEG: f64 = 1e3;
 
 /// What the optimisers need of a problem: its free parameters, and its residuals at a
 /// point of parameter space.
-pub trait LeastSquares {
+pub trait LeastSquares: Sync {
     fn free(&self) -> &[FreeParam];
     /// How many residuals [`try_residuals`](Self::try_residuals) gives.
     fn residual_count(&self) -> usize;
@@ -30,6 +30,11 @@ pub trait LeastSquares {
     /// otherwise than [`try_residuals`](Self::try_residuals) (the columns then
     /// difference against residuals of their own kind at the point itself).
     fn jacobian_residuals_differ(&self) -> bool {
+        false
+    }
+    /// Whether a Jacobian's columns may be simulated in parallel: true where each
+    /// residual evaluation stands alone (not for a problem that caches per part).
+    fn parallel_columns(&self) -> bool {
         false
     }
 }
@@ -53,6 +58,9 @@ impl LeastSquares for Problem {
     fn jacobian_residuals_differ(&self) -> bool {
         self.jacobian_options() != self.options
     }
+    fn parallel_columns(&self) -> bool {
+        true
+    }
 }
 
 /// The finite-difference step of each free parameter at `x`.
@@ -66,37 +74,43 @@ pub(crate) fn difference_steps(free: &[FreeParam], x: &[f64]) -> Vec<f64> {
 /// Forward-difference Jacobian columns at `x` with `steps` (residual units per unit
 /// of each parameter; backward where a step would cross the upper bound) for the columns
 /// `wanted` asks for, from the residuals `simulate` gives; `at_x`: those at `x`
-/// if they are known.
-pub(crate) fn forward_columns<E>(
+/// if they are known. With `parallel` the columns are simulated on rayon's threads
+/// (each column is the same number either way): a stepwise round fits fewer
+/// candidates than there are cores.
+pub(crate) fn forward_columns<E: Send>(
     free: &[FreeParam],
-    simulate: impl Fn(&[f64]) -> Result<Vec<f64>, E>,
+    simulate: impl Fn(&[f64]) -> Result<Vec<f64>, E> + Sync,
     x: &[f64],
     steps: &[f64],
     at_x: Option<&[f64]>,
     wanted: &[bool],
+    parallel: bool,
 ) -> Result<Vec<Option<Vec<f64>>>, E> {
+    use rayon::prelude::*;
     let base = match at_x {
         Some(r) => r.to_vec(),
         None => simulate(x)?,
     };
-    let mut columns = Vec::with_capacity(x.len());
-    for (i, f) in free.iter().enumerate() {
+    let column = |i: usize| -> Result<Option<Vec<f64>>, E> {
         if !wanted[i] {
-            columns.push(None);
-            continue;
+            return Ok(None);
         }
         let mut h = steps[i];
-        if x[i] > f.upper - h {
+        if x[i] > free[i].upper - h {
             h = -h;
         }
         let mut xh = x.to_vec();
         xh[i] += h;
         let r = simulate(&xh)?;
-        columns.push(Some(
+        Ok(Some(
             r.iter().zip(&base).map(|(a, b)| (a - b) / h).collect(),
-        ));
+        ))
+    };
+    if parallel {
+        (0..free.len()).into_par_iter().map(column).collect()
+    } else {
+        (0..free.len()).map(column).collect()
     }
-    Ok(columns)
 }
 
 pub struct Outcome {
@@ -168,8 +182,15 @@ impl<P: LeastSquares + ?Sized> MPFitter for Lm<'_, P> {
                 .try_jacobian_residuals(x)
                 .unwrap_or_else(|| vec![FAILED_RESIDUAL_DEG; m])),
         };
-        let columns =
-            forward_columns(problem.free(), simulate, params, &self.steps, at_x, &wanted)?;
+        let columns = forward_columns(
+            problem.free(),
+            simulate,
+            params,
+            &self.steps,
+            at_x,
+            &wanted,
+            problem.parallel_columns(),
+        )?;
         self.evaluations += usize::from(differ) + wanted.iter().filter(|w| **w).count();
         for (d, c) in derivs.iter_mut().zip(columns) {
             if let (Some(d), Some(c)) = (d, c) {

@@ -365,8 +365,8 @@ impl Problem {
                 let mut opts = self.options;
                 opts.ignore_heel_strike = ignore_heel_strike;
                 opts.stop_after_heel_strikes = Some(1);
-                let mut sim =
-                    Simulation::with_layout(trial.params, trial.layout.clone(), trial.gait, opts)?;
+                // The whole model, bodies included, as the residuals simulate it.
+                let mut sim = Simulation::from_model(trial.model(), trial.gait, opts)?;
                 let torques = EffectTorques {
                     effects: &trial.effects,
                 };
