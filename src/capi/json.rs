@@ -210,7 +210,8 @@ pub unsafe extern "C" fn wc_fit_json(
             let path = required_text(csv_path, "csv_path")?;
             let options = optional_text(options_json, "options_json")?;
             let req = FitRequest::from_json(Path::new(path), options).map_err(request_error)?;
-            let out = run_fit(&req).map_err(request_error)?;
+            // A fit simulates its Jacobian's columns in parallel: on a pool of its own.
+            let out = on_own_pool(|| run_fit(&req))?.map_err(request_error)?;
             to_c_json(&fit_document(&req, &out))
         })
     }
