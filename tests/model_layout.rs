@@ -176,3 +176,39 @@ fn the_command_line_the_fmu_and_the_c_abi_start_from_one_default_gait() {
     assert_eq!(s.qdot, gait.qdot0_rad_s);
     unsafe { wc_model_free(m) };
 }
+
+/// Leg bodies with rotational inertia in place of the Dempster point masses.
+const INERTIAL_LEG: &str = "[layout]\nbodies = [\n  \
+    { segment = \"thigh\", position_frac = 0.433, mass_kg = 7.0, inertia_kgm2 = 0.12 },\n  \
+    { segment = \"shank\", position_frac = 0.437, mass_kg = 4.3, inertia_kgm2 = 0.06 },\n]\n";
+
+#[test]
+fn a_fits_model_events_come_from_the_model_files_bodies() {
+    let plain = fit_request("").problem().unwrap();
+    let bodies = fit_request(INERTIAL_LEG).problem().unwrap();
+    let x = plain.start();
+    let lock_plain = plain.model_events(&x).unwrap().knee_lock_t_s.unwrap();
+    let lock = bodies.model_events(&x).unwrap().knee_lock_t_s.unwrap();
+    assert!(
+        (lock - lock_plain).abs() > 1e-3,
+        "knee-lock {lock} s with the bodies, {lock_plain} s without"
+    );
+    // The reported knee-lock is where the fit's own curves (the residuals' model)
+    // lock the knee: the first sample with σ = φ comes at or after it, the one
+    // before it earlier.
+    let curves = bodies.curves(&x).unwrap();
+    let t: Vec<f64> = bodies
+        .data
+        .time_s
+        .iter()
+        .map(|t| t - bodies.data.time_s[0])
+        .collect();
+    let locked = (0..t.len())
+        .find(|&k| (curves[1][k] - curves[2][k]).abs() < 1e-9)
+        .expect("the curves lock the knee");
+    assert!(
+        locked > 0 && t[locked - 1] < lock && lock <= t[locked] + 1e-9,
+        "knee-lock {lock} s; curves locked from sample {locked} ({} s)",
+        t[locked]
+    );
+}
