@@ -130,7 +130,7 @@ fn stick_figures(path: &Path, p: &Problem, r: &FitReport, label: &str) -> Result
     let model = p.curves(&r.fitted).map_err(|x| x.to_string())?;
     let data = [&p.data.theta_rad, &p.data.sigma_rad, &p.data.phi_rad];
     let n = p.samples();
-    let walker = Walker::build_with(&p.params, &p.layout, &p.bodies, Leg::Left);
+    let walker = p.model().walker(Leg::Left);
     let root = SVGBackend::new(path, (1000, 330)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let root = root

@@ -16,7 +16,6 @@ use crate::fit::{
 };
 use crate::inverse::screen::trusted_samples;
 use crate::inverse::{DEFAULT_CUTOFF_HZ, InverseError, Kinematics, ModelUnderTest, swing_torques};
-use crate::model::Model;
 use crate::model::walker::{KNEE, Leg};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -87,12 +86,7 @@ struct Remainder {
 /// at its lock) and the measured knee-lock (s from the first sample).
 fn remainders(base: &Problem) -> Result<(Vec<f64>, [Remainder; 2], Option<f64>), InverseError> {
     let kin = Kinematics::of(&base.data, Some(DEFAULT_CUTOFF_HZ))?;
-    let under = Model {
-        params: base.params,
-        layout: base.layout.clone(),
-        bodies: base.bodies.clone(),
-    };
-    let model = ModelUnderTest::new(&under, &base.effects)?;
+    let model = ModelUnderTest::new(&base.model(), &base.effects)?;
     let s = swing_torques(&kin, &model, Leg::Right)?;
     let trusted = trusted_samples(&kin);
     let mut knee_trusted = trusted.clone();

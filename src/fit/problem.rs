@@ -241,6 +241,16 @@ impl Problem {
         }
     }
 
+    /// The baseline model of this problem (parameters, layout, bodies), its effects
+    /// not applied.
+    pub fn model(&self) -> Model {
+        Model {
+            params: self.params,
+            layout: self.layout.clone(),
+            bodies: self.bodies.clone(),
+        }
+    }
+
     /// Current values of the free parameters.
     pub fn start(&self) -> Vec<f64> {
         self.free.iter().map(|f| self.value_of(f)).collect()

@@ -119,12 +119,7 @@ pub fn rank(
     candidates: &[Arc<dyn Effect>],
 ) -> Result<Vec<Screened>, InverseError> {
     let kin = Kinematics::of(&problem.data, Some(DEFAULT_CUTOFF_HZ))?;
-    let model = Model {
-        params: problem.params,
-        layout: problem.layout.clone(),
-        bodies: problem.bodies.clone(),
-    };
-    screen(&kin, &model, &problem.effects, candidates)
+    screen(&kin, &problem.model(), &problem.effects, candidates)
 }
 
 /// `candidates` in the order of `ranking` (best first); those the ranking lacks keep
