@@ -339,6 +339,11 @@ pub fn diagnose_with(
     let screening = crate::inverse::screen::rank(base, candidates).unwrap_or_default();
     let ordered = crate::inverse::screen::ordered(candidates, &screening);
     let (fitted, failed) = fit_candidates(base, &baseline_fit, &ordered, progress);
+    // A candidate cut short by the shared budget did not fail on its own: the
+    // diagnosis as a whole has no result.
+    if let Some(e) = base.exhausted() {
+        return Err(e.into());
+    }
     let sorted: Vec<Candidate> = fitted.iter().map(|f| f.0.clone()).collect();
     // The shape of what remains: after the best candidate if it counts, else the baseline's.
     let remaining = match fitted.first() {
@@ -372,6 +377,9 @@ pub fn diagnose_with(
         None => None,
     };
     let (cands, fits): (Vec<_>, Vec<_>) = fitted.into_iter().unzip();
+    if let Some(e) = base.exhausted() {
+        return Err(e.into());
+    }
     Ok(Diagnosis {
         schema: SCHEMA,
         data: DataInfo {
