@@ -7,6 +7,7 @@ mod common;
 use nalgebra::Vector3;
 use std::sync::Arc;
 use walkcycle::config::ModelConfig;
+use walkcycle::data::{Measurement, Surroundings};
 use walkcycle::effects::{ActiveEffect, Effect, EffectParam, builtin};
 use walkcycle::fit::synthetic::Synthesis;
 use walkcycle::inverse::screen::{screen, trusted_samples};
@@ -263,46 +264,141 @@ fn mean_correlation(swings: &[serde_json::Value], joint: &str) -> f64 {
     c.iter().sum::<f64>() / c.len() as f64
 }
 
+/// The walker scaled to the trial's subject: thigh 0.416 m (Plug-in Gait's hip and knee
+/// centres, median), shank to the floor 0.444 m (knee to ankle centre 0.377 m, the
+/// ankle centre 0.066–0.071 m above the floor at its lowest), docs/inverse_dynamics.md.
+const SUBJECT: [&str; 4] = ["--param", "L=0.86", "--param", "L1_frac=0.484"];
+
+fn figure(s: &serde_json::Value, joint: &str, filtered: bool, what: &str) -> f64 {
+    let g = &s["plugin_gait"][joint];
+    let g = if filtered { &g["filtered"] } else { g };
+    g[what].as_f64().unwrap()
+}
+
 #[test]
 fn a_c3d_trial_s_swings_agree_with_its_plugin_gait_moments() {
     let swings = c3d_swings(&[]);
     assert_eq!(swings.len(), 5, "the five complete swings");
     for s in &swings {
+        let n = s["number"].clone();
         // The file's own clock: the trial's swings start seconds into the record.
         let t = s["time_s"].as_array().unwrap();
-        assert!(t[0].as_f64().unwrap() > 2.0, "{}", s["number"]);
+        assert!(t[0].as_f64().unwrap() > 2.0, "{n}");
         assert_eq!(t[0], s["toe_off_s"]);
-        let knee = &s["plugin_gait"]["knee"];
-        assert!(knee["samples"].as_u64().unwrap() >= 20);
-        // After the sign change (internal, extension positive → flexing positive) the
-        // knee torques follow Plug-in Gait's: a sign error would make this negative.
-        let c = knee["correlation"].as_f64().unwrap();
-        assert!(c > 0.4, "swing {}: knee correlation {c}", s["number"]);
-        let a = knee["amplitude_ratio"].as_f64().unwrap();
+        // Filtered with the trial's samples around it, a swing keeps its ends: only
+        // the samples about the knee-lock cut are left out.
+        let samples = s["plugin_gait"]["knee"]["samples"].as_u64().unwrap() as usize;
         assert!(
-            (0.3..3.0).contains(&a),
-            "swing {}: amplitude {a}",
-            s["number"]
+            samples >= t.len() - 12,
+            "swing {n}: {samples} of {}",
+            t.len()
+        );
+        // After the sign change (internal, extension positive → flexing positive) the
+        // knee torques follow Plug-in Gait's: a sign error would make these negative.
+        let c = figure(s, "knee", false, "correlation");
+        assert!(c > 0.6, "swing {n}: knee correlation {c}");
+        // At the same bandwidth (Plug-in Gait's moments through the angles' 6 Hz
+        // filter) the two tools' knee and hip torques have the same shape.
+        let c = figure(s, "knee", true, "correlation");
+        assert!(c > 0.88, "swing {n}: knee correlation at 6 Hz {c}");
+        let c = figure(s, "hip", true, "correlation");
+        assert!(c > 0.75, "swing {n}: hip correlation at 6 Hz {c}");
+    }
+    assert!(mean_correlation(&swings, "hip") > 0.65);
+    // Realistic segments against point masses, both on the walker scaled to the
+    // subject: the segments' knee torque follows Plug-in Gait's more closely on every
+    // swing and their hip torque on average, and their shank's inertia gives the knee
+    // torque Plug-in Gait's size (point masses about half of it).
+    let point = c3d_swings(&SUBJECT);
+    let realistic = c3d_swings(&[&SUBJECT[..], &["--preset", "realistic-segments"]].concat());
+    for (p, r) in point.iter().zip(&realistic) {
+        let n = p["number"].clone();
+        let (cp, cr) = (
+            figure(p, "knee", false, "correlation"),
+            figure(r, "knee", false, "correlation"),
+        );
+        assert!(
+            cr > cp,
+            "swing {n}: knee correlation {cr} (segments) vs {cp}"
+        );
+        let (ap, ar) = (
+            figure(p, "knee", true, "amplitude_ratio"),
+            figure(r, "knee", true, "amplitude_ratio"),
+        );
+        assert!(
+            ap < 0.6 && (0.75..1.4).contains(&ar),
+            "swing {n}: knee size {ar} vs {ap}"
         );
     }
-    assert!(mean_correlation(&swings, "hip") > 0.3);
-    // Realistic segments against point masses: the figures docs/inverse_dynamics.md
-    // quotes (the segments' heavier shank scales the knee torque up, the shape barely
-    // changes).
-    let realistic = c3d_swings(&["--preset", "realistic-segments"]);
     for joint in ["hip", "knee"] {
-        let (point, segments) = (
-            mean_correlation(&swings, joint),
+        let (p, r) = (
+            mean_correlation(&point, joint),
             mean_correlation(&realistic, joint),
         );
-        eprintln!(
-            "{joint}: mean correlation {point:.3} (point masses), {segments:.3} (realistic segments)"
-        );
-        assert!(
-            (point - segments).abs() < 0.05,
-            "{joint}: {point} vs {segments}"
-        );
+        eprintln!("{joint}: mean correlation {p:.3} (point masses), {r:.3} (realistic segments)");
+        assert!(r > p, "{joint}: {r} (segments) vs {p}");
     }
+}
+
+#[test]
+fn a_swing_cut_from_a_trial_is_filtered_through_the_trial_s_samples_around_it() {
+    // A smooth 3-channel record of 2.5 s at 120 Hz, the knee flexed throughout (no
+    // lock); a "swing" of 0.4 s cut from its middle with 0.6 s of surroundings each side
+    // must get the whole record's derivatives, where without them its ends are padded.
+    let rate_hz = 120.0;
+    let all: Vec<[f64; 3]> = (0..300)
+        .map(|k| {
+            let t = k as f64 / rate_hz;
+            let s = 0.3 * (2.0 * std::f64::consts::PI * 1.1 * t).sin();
+            [0.2 * (5.0 * t).cos(), s, s - 0.5 - 0.3 * (4.0 * t).sin()]
+        })
+        .collect();
+    let measurement = |r: std::ops::Range<usize>, around: Surroundings| Measurement {
+        path: "record".into(),
+        time_s: r.clone().map(|k| k as f64 / rate_hz).collect(),
+        theta_rad: all[r.clone()].iter().map(|a| a[0]).collect(),
+        sigma_rad: all[r.clone()].iter().map(|a| a[1]).collect(),
+        phi_rad: all[r].iter().map(|a| a[2]).collect(),
+        notes: Vec::new(),
+        surroundings: around,
+    };
+    let whole = Kinematics::of(&measurement(0..300, Surroundings::default()), Some(6.0)).unwrap();
+    let swing = 120..168;
+    let around = Surroundings {
+        before_rad: all[48..120].to_vec(),
+        after_rad: all[168..240].to_vec(),
+    };
+    let with = Kinematics::of(&measurement(swing.clone(), around), Some(6.0)).unwrap();
+    let alone = Kinematics::of(
+        &measurement(swing.clone(), Surroundings::default()),
+        Some(6.0),
+    )
+    .unwrap();
+    let worst = |k: &Kinematics| {
+        swing
+            .clone()
+            .enumerate()
+            .map(|(i, w)| (k.qdd[i] - whole.qdd[w]).amax())
+            .fold(0.0f64, f64::max)
+    };
+    let peak = whole.qdd.iter().map(|a| a.amax()).fold(0.0f64, f64::max);
+    let (e_with, e_alone) = (worst(&with), worst(&alone));
+    eprintln!(
+        "worst acceleration error: {e_with:.2e} with surroundings, {e_alone:.2e} alone (peak {peak:.1} rad/s²)"
+    );
+    // 72 samples of surroundings leave the transient of the record's own padding at
+    // 1e-6 of the signal; the swing alone has its ends padded.
+    assert!(e_with < 1e-4 * peak, "{e_with} of {peak}");
+    assert!(e_alone > 1e-2 * peak, "{e_alone} of {peak}");
+    // The filtered record reaches beyond the swing, so none of its samples is an end.
+    let ends = [48.0 / rate_hz, 239.0 / rate_hz];
+    assert!(
+        (0..2).all(|i| (with.record_s[i] - ends[i]).abs() < 1e-12),
+        "{:?}",
+        with.record_s
+    );
+    assert!(trusted_samples(&with).iter().all(|&t| t));
+    assert!(!trusted_samples(&alone)[0]);
 }
 
 /// Samples at least `margin_s` from either end of the record and from the knee-lock cut.

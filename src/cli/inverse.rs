@@ -175,9 +175,16 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>) -> String {
         if let Some(r) = &swing.reference {
             let figure = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
             for (name, g) in [("hip", &r.hip), ("knee", &r.knee)] {
+                let same_band = g.filtered.map_or(String::new(), |f| {
+                    format!(
+                        "; at the angles' bandwidth {}, {}",
+                        figure(f.correlation),
+                        figure(f.amplitude_ratio)
+                    )
+                });
                 let _ = writeln!(
                     o,
-                    "Plug-in Gait {name}: correlation {}, amplitude ratio {} ({} samples, body mass {} kg)",
+                    "Plug-in Gait {name}: correlation {}, amplitude ratio {}{same_band} ({} samples, body mass {} kg)",
                     figure(g.correlation),
                     figure(g.amplitude_ratio),
                     g.samples,

@@ -32,6 +32,20 @@ pub struct Measurement {
     /// What the reader did that is worth knowing but not an error (ignored columns, a removed
     /// byte-order mark).
     pub notes: Vec<String>,
+    /// The record's samples just outside this one, when it was cut from a longer record.
+    pub surroundings: Surroundings,
+}
+
+/// The samples of a longer record (a trial) just before and after a measurement cut from
+/// it (a swing), evenly sampled at the measurement's own rate. They are not part of the
+/// measurement: a low-pass filter runs through them so that the measurement's ends need
+/// no padding. Empty for a measurement read on its own.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Surroundings {
+    /// [θ, σ, φ] (rad) of the samples before the first one, oldest first.
+    pub before_rad: Vec<[f64; 3]>,
+    /// [θ, σ, φ] (rad) of the samples after the last one.
+    pub after_rad: Vec<[f64; 3]>,
 }
 
 impl Measurement {
@@ -317,6 +331,7 @@ pub fn parse_measurement_csv(text: &str, path_label: &str) -> Result<Measurement
         sigma_rad,
         phi_rad,
         notes,
+        surroundings: Surroundings::default(),
     })
 }
 

@@ -47,8 +47,8 @@ pub use plugin_gait::{MOMENT_CONVENTION, PluginGaitError};
 pub use trc::{TrcError, TrcMarkers, parse_trc, read_trc, read_trc_markers, trial_from_trc};
 
 pub use csv::{
-    MIN_DATA_ROWS, Measurement, csv_quote, parse_measurement_csv, read_measurement_csv,
-    write_measurement_csv, write_measurement_csv_with_comments,
+    MIN_DATA_ROWS, Measurement, Surroundings, csv_quote, parse_measurement_csv,
+    read_measurement_csv, write_measurement_csv, write_measurement_csv_with_comments,
 };
 pub use dispatch::{
     CutTrial, TrialError, TrialOptions, is_trial_path, read_swings, read_trial, trial_format,

@@ -9,7 +9,7 @@
 use serde::Serialize;
 use thiserror::Error;
 
-use super::csv::{MIN_DATA_ROWS, Measurement};
+use super::csv::{MIN_DATA_ROWS, Measurement, Surroundings};
 use super::events::{EventSource, GaitEvents};
 use super::opensim::leg_name;
 use super::trial::{GaitEventKind, Trial};
@@ -244,6 +244,21 @@ pub fn swing_measurement(trial: &Trial, s: &Swing) -> Result<Measurement, SwingE
     }
     let r = s.first_sample..s.end_sample;
     let (swing, stance) = (trial.leg(s.leg), trial.leg(other(s.leg)));
+    let angles = |i: usize| [stance.leg_rad[i], swing.thigh_rad[i], swing.shank_rad[i]];
+    let usable = |i: &usize| swing.valid[*i] && stance.valid[*i];
+    let most = (SURROUNDINGS_S * trial.rate_hz).round() as usize;
+    let mut before_rad: Vec<[f64; 3]> = (0..r.start)
+        .rev()
+        .take_while(usable)
+        .take(most)
+        .map(angles)
+        .collect();
+    before_rad.reverse();
+    let after_rad = (r.end..trial.len())
+        .take_while(usable)
+        .take(most)
+        .map(angles)
+        .collect();
     Ok(Measurement {
         path: format!("{} {}", trial.path, s.label()),
         time_s: trial.time_s[r.clone()].to_vec(),
@@ -251,8 +266,16 @@ pub fn swing_measurement(trial: &Trial, s: &Swing) -> Result<Measurement, SwingE
         sigma_rad: swing.thigh_rad[r.clone()].to_vec(),
         phi_rad: swing.shank_rad[r].to_vec(),
         notes: Vec::new(),
+        surroundings: Surroundings {
+            before_rad,
+            after_rad,
+        },
     })
 }
+
+/// How much of the trial on each side of a swing goes with it (s): enough for the
+/// start transient of a 2nd-order low-pass at 3 Hz or above to die out.
+pub const SURROUNDINGS_S: f64 = 1.0;
 
 /// The swing numbered `number`, as a measurement.
 pub fn swing_by_number(

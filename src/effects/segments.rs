@@ -3,7 +3,7 @@
 //! table after Dempster: masses, centres of mass with the foot in the shank, radii of
 //! gyration), by one fraction. `segment_inertia` adds one radius of gyration to both
 //! segments and cannot move the shank's centre of mass (0.437 of its length in the
-//! thesis, 0.606 with the foot): this candidate reaches the published segments
+//! thesis, 0.523 of the knee-to-floor shank with the foot): this candidate reaches the published segments
 //! exactly, at 1.
 
 use super::{Effect, EffectParam, ModelInputs};
@@ -126,9 +126,9 @@ mod tests {
         }
         // Half way: the shank's centre of mass half way, its inertia half the preset's.
         let half = at(0.5, thesis);
-        assert!((half.get("Z2_frac").unwrap() - 0.5 * (0.437 + 0.606)).abs() < 1e-12);
+        assert!((half.get("Z2_frac").unwrap() - 0.5 * (0.437 + 0.523)).abs() < 1e-12);
         let r = half.get("shank_gyration_frac").unwrap();
-        assert!((r * r - 0.5 * 0.416 * 0.416).abs() < 1e-12, "{r}");
+        assert!((r * r - 0.5 * 0.359 * 0.359).abs() < 1e-12, "{r}");
         // On the preset itself the blend changes nothing.
         assert_eq!(at(0.7, preset), preset);
     }

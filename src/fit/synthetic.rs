@@ -99,6 +99,7 @@ impl Synthesis {
             sigma_rad: vec![0.0; self.samples],
             phi_rad: vec![0.0; self.samples],
             notes: Vec::new(),
+            surroundings: Default::default(),
         };
         let mut p = Problem::new(
             blank,
@@ -126,6 +127,7 @@ impl Synthesis {
             sigma_rad,
             phi_rad,
             notes: Vec::new(),
+            surroundings: Default::default(),
         })
     }
 }

@@ -76,6 +76,9 @@ pub struct Kinematics {
     pub qdd: Vec<Vector3<f64>>,
     /// The first sample at which the measured knee is locked, if it locks.
     pub knee_lock: Option<usize>,
+    /// The first and last time of the record the filter ran over (s): the swing's own
+    /// ends, or beyond them when it came with its trial's surrounding samples.
+    pub record_s: [f64; 2],
 }
 
 impl Kinematics {
@@ -99,19 +102,34 @@ impl Kinematics {
             Some(l) if l >= MIN_SAMPLES && n - l >= MIN_SAMPLES => vec![0..l, l..n],
             _ => vec![0..n],
         };
+        // A swing cut from a trial carries the trial's samples around it: the filter
+        // runs through them, so the swing's outer ends need no padding.
+        let around = &data.surroundings;
         let mut d = vec![crate::signal::Derivatives::default(); 3];
         for (c, (channel, x)) in channels.into_iter().enumerate() {
             for r in &cuts {
-                let part = smooth_and_differentiate(&x[r.clone()], rate_hz, cutoff_hz).map_err(
-                    |source| InverseError::Channel {
-                        path: data.path.clone(),
-                        channel,
-                        source,
-                    },
-                )?;
-                d[c].value.extend(part.value);
-                d[c].rate.extend(part.rate);
-                d[c].acceleration.extend(part.acceleration);
+                let before: &[[f64; 3]] = if r.start == 0 {
+                    &around.before_rad
+                } else {
+                    &[]
+                };
+                let after: &[[f64; 3]] = if r.end == n { &around.after_rad } else { &[] };
+                let record: Vec<f64> = (before.iter().map(|a| a[c]))
+                    .chain(x[r.clone()].iter().copied())
+                    .chain(after.iter().map(|a| a[c]))
+                    .collect();
+                let part =
+                    smooth_and_differentiate(&record, rate_hz, cutoff_hz).map_err(|source| {
+                        InverseError::Channel {
+                            path: data.path.clone(),
+                            channel,
+                            source,
+                        }
+                    })?;
+                let own = before.len()..before.len() + r.len();
+                d[c].value.extend_from_slice(&part.value[own.clone()]);
+                d[c].rate.extend_from_slice(&part.rate[own.clone()]);
+                d[c].acceleration.extend_from_slice(&part.acceleration[own]);
             }
         }
         let at = |k: usize, f: fn(&crate::signal::Derivatives) -> &Vec<f64>| {
@@ -126,6 +144,10 @@ impl Kinematics {
             qd: (0..n).map(|k| at(k, |x| &x.rate)).collect(),
             qdd: (0..n).map(|k| at(k, |x| &x.acceleration)).collect(),
             knee_lock,
+            record_s: [
+                data.time_s[0] - around.before_rad.len() as f64 / rate_hz,
+                data.time_s[n - 1] + around.after_rad.len() as f64 / rate_hz,
+            ],
         })
     }
 }

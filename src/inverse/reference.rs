@@ -7,11 +7,15 @@
 //! sign, is −(stored moment) × body mass. The comparison uses the net torque
 //! (`torque_nm`, what any inverse dynamics reports: inertia + velocity + gravity),
 //! the hip and knee of the swinging leg, over the samples that are both trusted
-//! ([`super::screen::trusted_samples`]) and present in the reference.
+//! ([`super::screen::trusted_samples`]) and present in the reference: once against the
+//! stored moments as they are, once against them low-passed by the same zero-lag
+//! filter as the angles (over the run of the trial's samples that have them), so that
+//! both series have the same bandwidth.
 
 use super::SwingTorques;
 use crate::data::ReferenceMoments;
 use crate::model::walker::{HIP, KNEE};
+use crate::signal::Butterworth2;
 use serde::Serialize;
 
 /// How one joint's torque agrees with the reference.
@@ -25,6 +29,16 @@ pub struct JointAgreement {
     pub amplitude_ratio: Option<f64>,
     /// Compared samples.
     pub samples: usize,
+    /// The same against the reference low-passed by the angles' filter (None when the
+    /// angles were not filtered or the reference's run of samples is too short).
+    pub filtered: Option<FilteredAgreement>,
+}
+
+/// Correlation and amplitude ratio against the reference at the angles' bandwidth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FilteredAgreement {
+    pub correlation: Option<f64>,
+    pub amplitude_ratio: Option<f64>,
 }
 
 /// The comparison of one swing with the reference moments of its leg.
@@ -66,35 +80,85 @@ fn range(x: &[f64]) -> f64 {
     hi - lo
 }
 
-fn agreement(ours: &[f64], reference: &[f64]) -> JointAgreement {
+fn amplitude_ratio(ours: &[f64], reference: &[f64]) -> Option<f64> {
     let r = range(reference);
+    (reference.len() >= 2 && r > 0.0).then(|| range(ours) / r)
+}
+
+fn agreement(ours: &[f64], reference: &[f64], filtered: Option<&[f64]>) -> JointAgreement {
     JointAgreement {
         correlation: correlation(ours, reference),
-        amplitude_ratio: (reference.len() >= 2 && r > 0.0).then(|| range(ours) / r),
+        amplitude_ratio: amplitude_ratio(ours, reference),
         samples: ours.len(),
+        filtered: filtered.map(|f| FilteredAgreement {
+            correlation: correlation(ours, f),
+            amplitude_ratio: amplitude_ratio(ours, f),
+        }),
     }
 }
 
-/// Compare `swing` with `reference` (the swinging leg's moments over the whole trial);
-/// `first_sample` is the index in the trial of the swing's first sample and `trusted`
-/// the swing's samples whose torques the filter's end effects leave alone.
+/// `x` low-passed by `filter` over each run of consecutive valid samples that reaches
+/// into `span`; a run too short to filter gives None there, as do invalid samples.
+fn filtered_runs(
+    x: &[f64],
+    valid: &[bool],
+    span: std::ops::Range<usize>,
+    filter: &Butterworth2,
+) -> Vec<Option<f64>> {
+    let mut out = vec![None; x.len()];
+    let mut k = span.start;
+    while k < span.end.min(x.len()) {
+        if !valid[k] {
+            k += 1;
+            continue;
+        }
+        let (mut lo, mut hi) = (k, k);
+        while lo > 0 && valid[lo - 1] {
+            lo -= 1;
+        }
+        while hi + 1 < x.len() && valid[hi + 1] {
+            hi += 1;
+        }
+        if let Ok(f) = filter.filtfilt(&x[lo..=hi]) {
+            for (i, v) in f.into_iter().enumerate() {
+                out[lo + i] = Some(v);
+            }
+        }
+        k = hi + 1;
+    }
+    out
+}
+
+/// Compare `swing` with `reference` (the swinging leg's moments over the whole trial,
+/// sampled at `rate_hz`); `first_sample` is the index in the trial of the swing's
+/// first sample, `trusted` the swing's samples whose torques the filter's end effects
+/// leave alone and `cutoff_hz` the angles' low-pass (None: unfiltered).
 pub fn compare(
     swing: &SwingTorques,
     trusted: &[bool],
     reference: &ReferenceMoments,
     first_sample: usize,
     body_mass_kg: f64,
+    filter: Option<Butterworth2>,
 ) -> ReferenceAgreement {
-    let used: Vec<usize> = (0..swing.time_s.len())
+    let n = swing.time_s.len();
+    let used: Vec<usize> = (0..n)
         .filter(|&k| trusted[k] && reference.valid.get(first_sample + k) == Some(&true))
         .collect();
+    let span = first_sample..first_sample + n;
     let joint = |j: usize, per_kg: &[f64]| {
         let ours: Vec<f64> = used.iter().map(|&k| swing.torque_nm.joint(j)[k]).collect();
         let theirs: Vec<f64> = used
             .iter()
             .map(|&k| -per_kg[first_sample + k] * body_mass_kg)
             .collect();
-        agreement(&ours, &theirs)
+        let filtered: Option<Vec<f64>> = filter.as_ref().and_then(|f| {
+            let runs = filtered_runs(per_kg, &reference.valid, span.clone(), f);
+            used.iter()
+                .map(|&k| runs[first_sample + k].map(|v| -v * body_mass_kg))
+                .collect()
+        });
+        agreement(&ours, &theirs, filtered.as_deref())
     };
     ReferenceAgreement {
         convention: reference.convention.clone(),
@@ -116,7 +180,7 @@ mod tests {
         assert!((correlation(&a, &b).unwrap() - 1.0).abs() < 1e-12);
         assert!((correlation(&a, &c).unwrap() + 1.0).abs() < 1e-12);
         assert_eq!(correlation(&a, &[1.0; 20]), None);
-        let g = agreement(&b, &a);
+        let g = agreement(&b, &a, None);
         assert!((g.amplitude_ratio.unwrap() - 3.0).abs() < 1e-12);
     }
 }

@@ -31,15 +31,15 @@ pub struct Screened {
 }
 
 /// Samples whose torques the end padding does not spoil: not within [`EDGE_PERIODS`]
-/// cutoff periods of either end of the record or of the knee-lock (where the
-/// kinematics are cut in two). Unfiltered kinematics lose two samples at each end.
+/// cutoff periods of either end of the filtered record (a swing's own ends, or its
+/// trial's samples around it) or of the knee-lock (where the kinematics are cut in
+/// two). Unfiltered kinematics lose two samples at each end.
 pub fn trusted_samples(kin: &Kinematics) -> Vec<bool> {
-    let n = kin.time_s.len();
     let edge_s = match kin.cutoff_hz {
         Some(fc) => EDGE_PERIODS / fc,
         None => 2.5 / kin.rate_hz,
     };
-    let mut ends = vec![kin.time_s[0], kin.time_s[n - 1]];
+    let mut ends = kin.record_s.to_vec();
     if let Some(k) = kin.knee_lock {
         ends.push(0.5 * (kin.time_s[k] + kin.time_s[k.max(1) - 1]));
     }

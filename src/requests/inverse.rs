@@ -11,6 +11,7 @@ use crate::inverse::reference::{ReferenceAgreement, compare};
 use crate::inverse::screen::trusted_samples;
 use crate::inverse::{InverseError, Kinematics, ModelUnderTest, SwingTorques, swing_torques};
 use crate::model::walker::Leg;
+use crate::signal::Butterworth2;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -263,6 +264,11 @@ fn trial_swings(
         })?],
     };
     let body_mass_kg = req.model.params.total_mass_kg;
+    let filter = req
+        .cutoff_hz
+        .map(|fc| Butterworth2::low_pass(fc, cut.trial.rate_hz))
+        .transpose()
+        .map_err(|e| RequestError::option("cutoff_hz", e))?;
     let mut out = Vec::new();
     for s in chosen {
         let m = swing_measurement(&cut.trial, s).map_err(|e| RequestError::data(e))?;
@@ -274,6 +280,7 @@ fn trial_swings(
                 &r[s.leg as usize],
                 s.first_sample,
                 body_mass_kg,
+                filter,
             )
         });
         out.push(InverseSwing {
