@@ -539,6 +539,7 @@ fn cut(m: &Measurement) -> Measurement {
         sigma_rad: m.sigma_rad[..n].to_vec(),
         phi_rad: m.phi_rad[..n].to_vec(),
         notes: m.notes.clone(),
+        surroundings: Default::default(),
     }
 }
 
@@ -848,6 +849,7 @@ fn detectability() {
                 sigma_rad: noisy(&curves[1]),
                 phi_rad: noisy(&curves[2]),
                 notes: Vec::new(),
+                surroundings: Default::default(),
             };
             let mut names: Vec<&str> = INITIAL_STATE_NAMES.to_vec();
             names.extend_from_slice(&["M2_frac", "M3_frac"]);
