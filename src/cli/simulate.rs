@@ -2,8 +2,7 @@
 
 use super::args::{ErratumArgs, ModelArgs};
 use crate::cycle::{Event, Simulation, Snapshot, StepRecord, TorqueSource};
-use crate::effects::{ActiveEffect, EffectTorques, ModelInputs, Observation, apply_all};
-use crate::model::Model;
+use crate::effects::{ActiveEffect, EffectTorques, model_with_effects};
 use clap::Args;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -130,16 +129,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), String> {
     cfg.options.stop_after_heel_strikes = Some(a.steps);
     // The model file's effects at the values set for them (unset: off).
     let effects = cfg.active_effects(|p| p.off);
-    let mut model = ModelInputs {
-        params: cfg.params,
-        layout: cfg.layout.clone(),
-    };
-    apply_all(&effects, &mut model, &mut Observation::default()).map_err(|e| e.to_string())?;
-    let walker = Model {
-        params: model.params,
-        layout: model.layout,
-        bodies: cfg.bodies.clone(),
-    };
+    let (walker, _) = model_with_effects(cfg.model(), &effects).map_err(|e| e.to_string())?;
     let mut sim =
         Simulation::from_model(walker, cfg.gait, cfg.options).map_err(|e| e.to_string())?;
     sim.set_joint_torques([a.tau_hip_nm, a.tau_knee_nm])

@@ -13,7 +13,7 @@ pub use builtin::{all_builtin_names, builtin, builtin_names};
 pub use user::ExpressionEffect;
 
 use crate::model::walker::Layout;
-use crate::model::{ParamError, Params};
+use crate::model::{Model, ParamError, Params};
 use nalgebra::Vector3;
 use std::fmt::Debug;
 use std::sync::Arc;
@@ -148,6 +148,29 @@ pub fn apply_all(
         a.effect.observe(&a.values, observation);
     }
     Ok(())
+}
+
+/// `model` with every effect's changes to its parameters and layout applied, in order
+/// (its bodies as they are), and how the effects observe it: the one way a model with
+/// effects is made, for simulation, fitting and inverse dynamics alike.
+pub fn model_with_effects(
+    model: Model,
+    effects: &[ActiveEffect],
+) -> Result<(Model, Observation), EffectError> {
+    let Model {
+        params,
+        layout,
+        bodies,
+    } = model;
+    let mut inputs = ModelInputs { params, layout };
+    let mut observation = Observation::default();
+    apply_all(effects, &mut inputs, &mut observation)?;
+    let model = Model {
+        params: inputs.params,
+        layout: inputs.layout,
+        bodies,
+    };
+    Ok((model, observation))
 }
 
 /// What a user should know about the effects a simulation runs with.

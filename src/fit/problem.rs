@@ -4,7 +4,7 @@ use super::budget::{Budget, BudgetExhausted, Meter};
 use super::error::ProblemError;
 use crate::cycle::{EventKind, Gait, SimOptions, Simulation};
 use crate::data::{Measurement, PlausibilityWarning};
-use crate::effects::{ActiveEffect, Effect, EffectParam, EffectTorques, ModelInputs, Observation};
+use crate::effects::{ActiveEffect, Effect, EffectParam, EffectTorques, Observation};
 use crate::model::Model;
 use crate::model::Params;
 use crate::model::params::{ParamSpec, Range, spec};
@@ -282,9 +282,12 @@ impl Problem {
                 Target::Effect(i, k) => effects[i].values[k] = v,
             }
         }
-        let mut model = ModelInputs { params: p, layout };
-        let mut observation = Observation::default();
-        crate::effects::apply_all(&effects, &mut model, &mut observation)?;
+        let unapplied = Model {
+            params: p,
+            layout,
+            bodies: self.bodies.clone(),
+        };
+        let (model, observation) = crate::effects::model_with_effects(unapplied, &effects)?;
         model.params.validate()?;
         if self.anchor == Anchor::ToeOnFloor {
             gait.q0_rad[0] = toe_on_floor_theta(&model.params, gait.q0_rad[1], gait.q0_rad[2])?;
@@ -292,7 +295,7 @@ impl Problem {
         Ok(Trial {
             params: model.params,
             layout: model.layout,
-            bodies: self.bodies.clone(),
+            bodies: model.bodies,
             gait,
             effects,
             observation,

@@ -23,7 +23,7 @@ pub mod reference;
 pub mod screen;
 
 use crate::data::Measurement;
-use crate::effects::{ActiveEffect, EffectError, ModelInputs, Observation, apply_all};
+use crate::effects::{ActiveEffect, EffectError, Observation, model_with_effects};
 use crate::model::Model;
 use crate::model::dynamics::joint_torques;
 use crate::model::walker::{ANKLE, HIP, KNEE, Leg, Walker};
@@ -223,19 +223,9 @@ impl<'a> ModelUnderTest<'a> {
     /// and parameter changes, torques and measurement transforms); the left leg
     /// stands, the right swings.
     pub fn new(model: &Model, effects: &'a [ActiveEffect]) -> Result<Self, InverseError> {
-        let mut inputs = ModelInputs {
-            params: model.params,
-            layout: model.layout.clone(),
-        };
-        let mut observation = Observation::default();
-        apply_all(effects, &mut inputs, &mut observation)?;
+        let (model, observation) = model_with_effects(model.clone(), effects)?;
         Ok(Self {
-            walker: Model {
-                params: inputs.params,
-                layout: inputs.layout,
-                bodies: model.bodies.clone(),
-            }
-            .walker(Leg::Left),
+            walker: model.walker(Leg::Left),
             effects,
             observation,
         })
