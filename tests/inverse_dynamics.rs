@@ -245,6 +245,10 @@ fn the_cli_prints_the_schema_and_refuses_bad_input() {
 /// The shared Plug-in Gait trial's swings: every complete one, on the file's clock,
 /// each compared with the file's own moments.
 fn c3d_swings(extra: &[&str]) -> Vec<serde_json::Value> {
+    c3d_document(extra)["swings"].as_array().unwrap().clone()
+}
+
+fn c3d_document(extra: &[&str]) -> serde_json::Value {
     let root = env!("CARGO_MANIFEST_DIR");
     let trial = format!("{root}/data/c3d/Vicon_analysis.c3d");
     let mut args = vec!["inverse-dynamics", "--data", &trial, "--json"];
@@ -253,7 +257,7 @@ fn c3d_swings(extra: &[&str]) -> Vec<serde_json::Value> {
     assert_eq!(code, 0, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["data"]["format"], "c3d");
-    v["swings"].as_array().unwrap().clone()
+    v
 }
 
 fn mean_correlation(swings: &[serde_json::Value], joint: &str) -> f64 {
@@ -264,11 +268,6 @@ fn mean_correlation(swings: &[serde_json::Value], joint: &str) -> f64 {
     c.iter().sum::<f64>() / c.len() as f64
 }
 
-/// The walker scaled to the trial's subject: thigh 0.416 m (Plug-in Gait's hip and knee
-/// centres, median), shank to the floor 0.444 m (knee to ankle centre 0.377 m, the
-/// ankle centre 0.066–0.071 m above the floor at its lowest), docs/inverse_dynamics.md.
-const SUBJECT: [&str; 4] = ["--param", "L=0.86", "--param", "L1_frac=0.484"];
-
 fn figure(s: &serde_json::Value, joint: &str, filtered: bool, what: &str) -> f64 {
     let g = &s["plugin_gait"][joint];
     let g = if filtered { &g["filtered"] } else { g };
@@ -277,7 +276,8 @@ fn figure(s: &serde_json::Value, joint: &str, filtered: bool, what: &str) -> f64
 
 #[test]
 fn a_c3d_trial_s_swings_agree_with_its_plugin_gait_moments() {
-    let swings = c3d_swings(&[]);
+    let doc = c3d_document(&[]);
+    let swings = doc["swings"].as_array().unwrap().clone();
     assert_eq!(swings.len(), 5, "the five complete swings");
     for s in &swings {
         let n = s["number"].clone();
@@ -305,12 +305,28 @@ fn a_c3d_trial_s_swings_agree_with_its_plugin_gait_moments() {
         assert!(c > 0.75, "swing {n}: hip correlation at 6 Hz {c}");
     }
     assert!(mean_correlation(&swings, "hip") > 0.65);
+    // The subject's segments from Plug-in Gait's joint centres (medians: thigh 0.416 m,
+    // shank 0.374 m left and 0.380 m right; ankle centres 0.066-0.072 m up) and the
+    // walker they scale to.
+    let subject = &doc["data"]["subject"];
+    for leg in subject["legs"].as_array().unwrap() {
+        let length = |k: &str| leg[k].as_f64().unwrap();
+        assert!((length("thigh_m") - 0.416).abs() < 0.005, "{leg}");
+        assert!((length("shank_m") - 0.377).abs() < 0.008, "{leg}");
+        assert!((0.06..0.08).contains(&length("ankle_height_m")), "{leg}");
+    }
+    let walker = |k: &str| subject["walker"][k].as_f64().unwrap();
+    let scaled = [
+        format!("L={}", walker("L")),
+        format!("L1_frac={}", walker("L1_frac")),
+    ];
+    let scaled = ["--param", &scaled[0], "--param", &scaled[1]];
     // Realistic segments against point masses, both on the walker scaled to the
     // subject: the segments' knee torque follows Plug-in Gait's more closely on every
     // swing and their hip torque on average, and their shank's inertia gives the knee
     // torque Plug-in Gait's size (point masses about half of it).
-    let point = c3d_swings(&SUBJECT);
-    let realistic = c3d_swings(&[&SUBJECT[..], &["--preset", "realistic-segments"]].concat());
+    let point = c3d_swings(&scaled);
+    let realistic = c3d_swings(&[&scaled[..], &["--preset", "realistic-segments"]].concat());
     for (p, r) in point.iter().zip(&realistic) {
         let n = p["number"].clone();
         let (cp, cr) = (

@@ -172,6 +172,7 @@ pub fn swings_json(cut: &CutTrial, legs: &[Leg], files: &[(usize, String)]) -> V
             "start_s": t.time_s[0],
             "end_s": t.time_s[t.len() - 1],
             "angles_from": t.angles_from,
+            "subject": t.subject,
         },
         "events": {
             "source": cut.events.source,
@@ -199,6 +200,9 @@ pub fn swings_text(cut: &CutTrial, legs: &[Leg]) -> String {
     );
     for n in &t.notes {
         let _ = writeln!(o, "note: {n}");
+    }
+    if let Some(s) = &t.subject {
+        let _ = writeln!(o, "{s}");
     }
     let _ = writeln!(o, "events from {}:", cut.events.source);
     for p in cut.events.plate_feet() {

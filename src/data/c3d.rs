@@ -24,8 +24,8 @@ use thiserror::Error;
 
 use super::c3d_events::read_event_parameters;
 use super::markers::{
-    MarkerError, MarkerMapping, MarkerTrajectories, Progression, add, cross, dot, norm, scale, sub,
-    unit,
+    LegSegments, MarkerError, MarkerMapping, MarkerTrajectories, Progression, SubjectSegments, add,
+    cross, dot, norm, scale, sub, unit,
 };
 use super::plugin_gait::{self, PluginGaitError};
 use super::trial::{AngleSource, ForcePlate, GaitEvent, GaitEventKind, Trial, TrialFormat};
@@ -222,9 +222,12 @@ fn build_trial(
     }
     .map_err(with_path)?;
     let (plane, mut legs) = super::markers::kinematics_from_centres(&centres).map_err(with_path)?;
+    let segments = centres
+        .each_ref()
+        .map(|c| LegSegments::from_centres(c, plane.up));
     let angles_from = if use_pig_angles {
         let pig_legs =
-            pig.leg_kinematics(&points, &centres)
+            pig.leg_kinematics(&points, &segments)
                 .map_err(|source| C3dError::PluginGait {
                     path: path.clone(),
                     source,
@@ -272,6 +275,7 @@ fn build_trial(
         events,
         force_plates,
         reference_moments,
+        subject: SubjectSegments::of(segments),
         notes,
     })
 }

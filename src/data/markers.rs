@@ -13,6 +13,7 @@
 
 use std::collections::HashSet;
 
+use serde::Serialize;
 use thiserror::Error;
 
 use super::trial::LegKinematics;
@@ -447,6 +448,128 @@ impl std::fmt::Display for Progression {
     }
 }
 
+/// One leg's segments as its joint centres measure them (medians over the trial's
+/// complete frames), m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LegSegments {
+    /// Hip to knee centre.
+    pub thigh_m: f64,
+    /// Knee to ankle centre.
+    pub shank_m: f64,
+    /// The ankle centre's height above the lab's floor (its up-coordinate, the lab's
+    /// origin taken to be on the floor) at its lowest, the 5th percentile over the trial:
+    /// the foot flat on the floor in stance. None when that is not within
+    /// [`ANKLE_HEIGHT_M`], so the origin is not on the floor.
+    pub ankle_height_m: Option<f64>,
+}
+
+/// Plausible ankle-centre heights over the floor, m.
+pub const ANKLE_HEIGHT_M: [f64; 2] = [0.02, 0.2];
+
+impl LegSegments {
+    /// From one leg's joint centres in a plane whose `up` is known; None without a
+    /// single frame with all three centres.
+    pub fn from_centres(c: &JointCentres, up: [f64; 3]) -> Option<Self> {
+        let (mut thigh, mut shank, mut height) = (Vec::new(), Vec::new(), Vec::new());
+        for f in 0..c.hip.len() {
+            if let (Some(h), Some(k), Some(a)) = (c.hip[f], c.knee[f], c.ankle[f]) {
+                thigh.push(norm(sub(k, h)));
+                shank.push(norm(sub(a, k)));
+                height.push(dot(a, up));
+            }
+        }
+        if thigh.is_empty() {
+            return None;
+        }
+        let lowest = quantile(height, 0.05);
+        Some(Self {
+            thigh_m: quantile(thigh, 0.5),
+            shank_m: quantile(shank, 0.5),
+            ankle_height_m: (ANKLE_HEIGHT_M[0]..=ANKLE_HEIGHT_M[1])
+                .contains(&lowest)
+                .then_some(lowest),
+        })
+    }
+}
+
+/// The subject's segments, both legs, and the walker they scale to.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SubjectSegments {
+    /// Indexed by [`Leg`] as `usize` (left 0, right 1).
+    pub legs: [LegSegments; 2],
+    /// The walker scaled to them; None without both ankle heights.
+    pub walker: Option<WalkerLeg>,
+}
+
+/// The walker's leg for a subject: its ankle is on the floor, so its shank runs from
+/// the knee to the floor (knee to ankle centre plus the ankle's height); both legs
+/// averaged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WalkerLeg {
+    /// The parameter `L` (hip to floor), m.
+    #[serde(rename = "L")]
+    pub leg_length_m: f64,
+    /// The parameter `L1_frac` (thigh over `L`).
+    #[serde(rename = "L1_frac")]
+    pub thigh_length_frac: f64,
+}
+
+impl SubjectSegments {
+    /// Both legs' segments, if both have them.
+    pub fn of(legs: [Option<LegSegments>; 2]) -> Option<Self> {
+        let [Some(left), Some(right)] = legs else {
+            return None;
+        };
+        let legs = [left, right];
+        let walker = (|| {
+            let (mut thigh, mut total) = (0.0, 0.0);
+            for l in &legs {
+                thigh += l.thigh_m;
+                total += l.thigh_m + l.shank_m + l.ankle_height_m?;
+            }
+            Some(WalkerLeg {
+                leg_length_m: 0.5 * total,
+                thigh_length_frac: thigh / total,
+            })
+        })();
+        Some(Self { legs, walker })
+    }
+}
+
+impl std::fmt::Display for SubjectSegments {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let leg = |l: &LegSegments| {
+            let ankle = l
+                .ankle_height_m
+                .map_or("not on the lab's floor".into(), |h| format!("{h:.3} m up"));
+            format!(
+                "thigh {:.3} m, shank {:.3} m, ankle {ankle}",
+                l.thigh_m, l.shank_m
+            )
+        };
+        write!(
+            f,
+            "subject's segments (joint centres): left {}; right {}",
+            leg(&self.legs[0]),
+            leg(&self.legs[1])
+        )?;
+        if let Some(w) = self.walker {
+            write!(
+                f,
+                "; the walker scaled to them: --param L={:.3} --param L1_frac={:.3}",
+                w.leg_length_m, w.thigh_length_frac
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// The `q`-quantile (0..=1, nearest rank) of a non-empty `v`.
+pub(crate) fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
 /// Both legs' kinematics in the plane of progression found from their joint centres.
 pub fn kinematics_from_centres(
     legs: &[JointCentres; 2],
@@ -499,6 +622,60 @@ mod tests {
             positions_m: vec![vec![[0.0; 3]; 2]; names.len()],
             present: vec![vec![true; 2]; names.len()],
         }
+    }
+
+    /// A leg walking along +x with z up: thigh 0.42 m, shank 0.38 m, the ankle 0.07 m
+    /// up in stance (the first 60 % of frames) and higher in swing, one frame without a
+    /// knee.
+    fn walking_leg(frames: usize) -> JointCentres {
+        let mut c = JointCentres::default();
+        for f in 0..frames {
+            let t = f as f64 / frames as f64;
+            let (s, p) = (0.4 * (6.0 * t).sin(), 0.3 * (6.0 * t).cos() - 0.2);
+            let lift = if t < 0.6 { 0.0 } else { 0.1 * (t - 0.6) };
+            let hip = [t, 0.1, 0.07 + lift + 0.42 * s.cos() + 0.38 * p.cos()];
+            let knee = add(hip, [0.42 * s.sin(), 0.0, -0.42 * s.cos()]);
+            let ankle = add(knee, [0.38 * p.sin(), 0.0, -0.38 * p.cos()]);
+            c.hip.push(Some(hip));
+            c.knee.push((f != 3).then_some(knee));
+            c.ankle.push(Some(ankle));
+        }
+        c
+    }
+
+    #[test]
+    fn segments_are_the_joint_centres_medians_and_scale_the_walker() {
+        let up = [0.0, 0.0, 1.0];
+        let leg = walking_leg(200);
+        let l = LegSegments::from_centres(&leg, up).unwrap();
+        assert!((l.thigh_m - 0.42).abs() < 1e-12, "{l:?}");
+        assert!((l.shank_m - 0.38).abs() < 1e-12, "{l:?}");
+        assert!((l.ankle_height_m.unwrap() - 0.07).abs() < 1e-12, "{l:?}");
+        let s = SubjectSegments::of([Some(l), Some(l)]).unwrap();
+        let w = s.walker.unwrap();
+        assert!((w.leg_length_m - 0.87).abs() < 1e-12, "{w:?}");
+        assert!((w.thigh_length_frac - 0.42 / 0.87).abs() < 1e-12, "{w:?}");
+        assert!(
+            s.to_string()
+                .ends_with("--param L=0.870 --param L1_frac=0.483"),
+            "{s}"
+        );
+        // A lab whose origin is not on the floor gives no ankle height and no walker.
+        let mut raised = leg.clone();
+        for a in raised.ankle.iter_mut().flatten() {
+            a[2] += 1.0;
+        }
+        let r = LegSegments::from_centres(&raised, up).unwrap();
+        assert_eq!(r.ankle_height_m, None);
+        assert_eq!(
+            SubjectSegments::of([Some(r), Some(l)]).unwrap().walker,
+            None
+        );
+        assert_eq!(SubjectSegments::of([None, Some(l)]), None);
+        assert_eq!(
+            LegSegments::from_centres(&JointCentres::default(), up),
+            None
+        );
     }
 
     #[test]

@@ -40,8 +40,9 @@ mod trials;
 
 pub use c3d::{AngleRoute, C3dError, MarkerOptions, read_c3d, read_c3d_points};
 pub use markers::{
-    JointCentres, LegMarkers, MAPPING_KEYS, MarkerError, MarkerMapping, MarkerTrajectories,
-    Progression, kinematics_from_centres,
+    ANKLE_HEIGHT_M, JointCentres, LegMarkers, LegSegments, MAPPING_KEYS, MarkerError,
+    MarkerMapping, MarkerTrajectories, Progression, SubjectSegments, WalkerLeg,
+    kinematics_from_centres,
 };
 pub use plugin_gait::{MOMENT_CONVENTION, PluginGaitError};
 pub use trc::{TrcError, TrcMarkers, parse_trc, read_trc, read_trc_markers, trial_from_trc};

@@ -28,7 +28,8 @@
 use thiserror::Error;
 
 use super::markers::{
-    JointCentres, MarkerError, MarkerTrajectories, add, cross, dot, norm, scale, sub, unit,
+    JointCentres, LegSegments, MarkerError, MarkerTrajectories, add, cross, dot, norm, scale, sub,
+    unit,
 };
 use super::trial::{LegKinematics, ReferenceMoments};
 
@@ -83,11 +84,12 @@ impl Outputs {
 
     /// Segment angles of both legs from the angle outputs (points in file units: degrees).
     /// The leg line θ (hip → ankle) is drawn from σ and φ with the thigh and shank
-    /// lengths of the joint centres (medians over the trial).
+    /// lengths of the joint centres (medians over the trial); a leg without them takes
+    /// the walker's default proportions of a unit leg.
     pub fn leg_kinematics(
         &self,
         points: &MarkerTrajectories,
-        centres: &[JointCentres; 2],
+        segments: &[Option<LegSegments>; 2],
     ) -> Result<[LegKinematics; 2], PluginGaitError> {
         if !self.has_angles() {
             let missing = ANGLES
@@ -103,7 +105,13 @@ impl Outputs {
         }
         Ok([0, 1].map(|leg| {
             let [pelvis, hip, knee] = self.angles[leg].map(|i| i.expect("has_angles"));
-            let (thigh_m, shank_m) = segment_lengths(&centres[leg]);
+            let (thigh_m, shank_m) = segments[leg].map_or_else(
+                || {
+                    let frac = crate::model::Params::default().thigh_length_frac;
+                    (frac, 1.0 - frac)
+                },
+                |s| (s.thigh_m, s.shank_m),
+            );
             let frames = points.frames();
             let mut k = LegKinematics::default();
             for f in 0..frames {
@@ -153,29 +161,6 @@ impl Outputs {
             }
         }))
     }
-}
-
-/// Median thigh (hip–knee) and shank (knee–ankle) lengths of one leg, m; without a
-/// single complete frame, the model's default proportions of a unit leg.
-fn segment_lengths(c: &JointCentres) -> (f64, f64) {
-    let mut thigh = Vec::new();
-    let mut shank = Vec::new();
-    for f in 0..c.hip.len() {
-        if let (Some(h), Some(k), Some(a)) = (c.hip[f], c.knee[f], c.ankle[f]) {
-            thigh.push(norm(sub(k, h)));
-            shank.push(norm(sub(a, k)));
-        }
-    }
-    if thigh.is_empty() {
-        let frac = crate::model::Params::default().thigh_length_frac;
-        return (frac, 1.0 - frac);
-    }
-    (median(thigh), median(shank))
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// The Plug-in Gait markers the marker-only joint centres need.

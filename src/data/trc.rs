@@ -12,7 +12,9 @@ use std::path::Path;
 use thiserror::Error;
 
 use super::c3d::MarkerOptions;
-use super::markers::{MarkerError, MarkerTrajectories, kinematics_from_centres};
+use super::markers::{
+    LegSegments, MarkerError, MarkerTrajectories, SubjectSegments, kinematics_from_centres,
+};
 use super::trial::{AngleSource, Trial, TrialFormat};
 
 /// Why a `.trc` file was refused.
@@ -115,6 +117,9 @@ pub fn trial_from_trc(
     })?;
     let centres = mapping.joint_centres(&trc.markers).map_err(with_path)?;
     let (plane, legs) = kinematics_from_centres(&centres).map_err(with_path)?;
+    let segments = centres
+        .each_ref()
+        .map(|c| LegSegments::from_centres(c, plane.up));
     Ok(Trial {
         path: path.into(),
         format: TrialFormat::Trc,
@@ -125,6 +130,7 @@ pub fn trial_from_trc(
         events: Vec::new(),
         force_plates: Vec::new(),
         reference_moments: None,
+        subject: SubjectSegments::of(segments),
         notes: vec![
             format!(
                 "segment angles from the joint centres {}",

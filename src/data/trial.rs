@@ -12,6 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::markers::SubjectSegments;
 use crate::model::walker::Leg;
 
 /// The file format a trial was read from.
@@ -125,6 +126,8 @@ pub struct Trial {
     pub force_plates: Vec<ForcePlate>,
     /// Joint moments another tool stored in the file, per leg, if any.
     pub reference_moments: Option<[ReferenceMoments; 2]>,
+    /// The subject's segments as the joint centres measure them (trials from markers).
+    pub subject: Option<SubjectSegments>,
     /// What the reader did that is worth knowing but not an error.
     pub notes: Vec<String>,
 }

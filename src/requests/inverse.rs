@@ -298,6 +298,7 @@ fn trial_swings(
         "samples": t.len(),
         "angles_from": t.angles_from,
         "events_from": cut.events.source,
+        "subject": t.subject,
     });
     Ok((source, out))
 }
