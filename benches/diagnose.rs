@@ -1,10 +1,14 @@
 //! One diagnosis over all built-in candidates on a 48-sample trial-like swing with
-//! a hidden knee viscosity (target ≤ 0.25 s on a 2-core machine), and one stepwise
-//! diagnosis of a 50-sample swing with two hidden effects, up to 3 steps (≤ 1.5 s).
+//! a hidden knee viscosity (target ≤ 0.25 s on a 2-core machine), one stepwise
+//! diagnosis of a 50-sample swing with two hidden effects, up to 3 steps (≤ 1.5 s), and
+//! the fallback of an unexplained diagnosis: the hip and knee torque profiles of a
+//! trial-like swing with a hidden knee spring.
 
+use walkcycle::diagnose::profile::fit_profiles;
 use walkcycle::diagnose::{DiagnoseOptions, diagnose, diagnose_with};
 use walkcycle::effects::{ActiveEffect, builtin, builtin_names};
 use walkcycle::fit::synthetic::Synthesis;
+use walkcycle::fit::{Method, fit};
 
 fn main() {
     divan::main();
@@ -38,4 +42,14 @@ fn stepwise_up_to_three_steps(bencher: divan::Bencher) {
         let d = diagnose_with(&p, &candidates, &options, &|| {}).unwrap();
         divan::black_box(d.stepwise.map(|s| s.path.len()))
     });
+}
+
+#[divan::bench(sample_count = 10)]
+fn torque_profiles_fallback(bencher: divan::Bencher) {
+    let mut s = Synthesis::trial_like();
+    s.seed = 5;
+    s.effects = vec![ActiveEffect::with_value(builtin("knee_stiffness").unwrap(), 5.0).unwrap()];
+    let base = s.baseline_problem().unwrap();
+    let base_fit = fit(&base, Method::LevenbergMarquardt).unwrap();
+    bencher.bench(|| divan::black_box(fit_profiles(&base, &base_fit).fits.len()));
 }
