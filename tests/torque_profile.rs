@@ -45,17 +45,13 @@ fn profile_correlation(hidden: ActiveEffect, seed: u64, profile: &str, joint: us
 
 const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 
-/// The correlations of eight seeds: at least 0.9 on seven, the median at least 0.95
-/// and none below 0.85. (The knee spring's torque turns from −1.4 to +1 N m in the
-/// last 25 ms before the lock, too late to move the knee: on seed 5 the profile stays
-/// near −1 there and correlates 0.88 overall.)
+/// The correlations of eight seeds: every one at least 0.9, the median at least 0.95.
 fn assert_follows(what: &str, correlations: &[f64]) {
     let mut sorted = correlations.to_vec();
     sorted.sort_by(f64::total_cmp);
-    let above = sorted.iter().filter(|c| **c >= 0.9).count();
     let median = 0.5 * (sorted[3] + sorted[4]);
     assert!(
-        above >= 7 && median >= 0.95 && sorted[0] >= 0.85,
+        sorted[0] >= 0.9 && median >= 0.95,
         "{what}: correlations {correlations:?}"
     );
 }

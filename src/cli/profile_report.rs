@@ -1,16 +1,19 @@
 //! The fallback part of `walkcycle diagnose --report DIR` when no built-in effect
 //! explains the data: each fitted torque profile against swing time, with the joint's
-//! inverse-dynamics remainder on the same axes (`profile-hip.svg`, `profile-knee.svg`).
+//! inverse-dynamics remainder on the same axes (`hip-torque-profile.svg`,
+//! `knee-torque-profile.svg`).
 
 use super::report::{BASE, WITH, escape, plot_panels, series};
 use crate::diagnose::profile::TorqueProfiles;
+use crate::effects::profile::PENALISED_COEFFICIENTS;
 use std::fmt::Write as _;
 use std::path::Path;
 
 pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
-    let mut body = String::from(
+    let mut body = format!(
         "<h2>The torque the data ask for</h2><p>No built-in effect explains the data: a smooth \
-         torque profile over swing time (a B-spline of 8 coefficients with a roughness and size \
+         torque profile over swing time (a B-spline of {PENALISED_COEFFICIENTS} coefficients, its \
+         knots at equal steps of the joint's measured travel, with a roughness and size \
          penalty, the weight with the lowest BIC) fitted by forward simulation on top of the baseline, per joint; dots: the joint's inverse-dynamics remainder (6 Hz, positive flexes) where the \
          filter's end effects and the knee-lock leave it alone.</p>\
          <table><tr><th>profile</th><th>penalty weight</th><th>effective parameters</th>\

@@ -1,14 +1,15 @@
 //! The fallback of a diagnosis no built-in effect explains: the torque the data ask
 //! for. For the hip and the knee, a penalised smooth torque profile over swing time
-//! ([`crate::effects::profile`], a P-spline) is fitted by forward simulation on top of
-//! the baseline, started from the least-squares profile of the joint's
-//! inverse-dynamics remainder, for each penalty weight of [`PENALTY_WEIGHTS`]; the
-//! weight with the lowest BIC (on the effective parameter count) is kept.
+//! ([`crate::effects::profile`], a P-spline on knots at equal steps of the joint's
+//! measured travel) is fitted by forward simulation on top of the baseline, started
+//! from the penalised least-squares profile of the joint's inverse-dynamics remainder,
+//! for each penalty weight of [`PENALTY_WEIGHTS`]; the weight with the lowest BIC (on
+//! the effective parameter count) is kept.
 
 use super::FailedCandidate;
 use crate::effects::profile::{
-    PENALISED_COEFFICIENTS, ProfileJoint, TorqueProfile, least_squares, penalty_matrix,
-    penalty_row_count, penalty_rows,
+    PENALISED_COEFFICIENTS, ProfileJoint, TorqueProfile, penalty_matrix, penalty_row_count,
+    penalty_rows,
 };
 use crate::fit::{
     BudgetExhausted, FitError, FitReport, FreeParam, LeastSquares, Method, Problem, ProblemError,
@@ -25,7 +26,7 @@ use thiserror::Error;
 /// The penalty weights tried per joint (degrees of residual per N m between
 /// neighbouring coefficients and per N m of each coefficient), from a profile free to
 /// follow a 60 ms burst to a broad one. (On the synthetic tests the BIC chose 0.1–0.4;
-/// 0.8 was never chosen, nor an unpenalised single cubic, so neither is tried.)
+/// 0.05 and 0.8 were never chosen, nor an unpenalised single cubic, so none is tried.)
 pub const PENALTY_WEIGHTS: [f64; 3] = [0.1, 0.2, 0.4];
 
 /// Why a torque profile was not fitted.
@@ -33,8 +34,6 @@ pub const PENALTY_WEIGHTS: [f64; 3] = [0.1, 0.2, 0.4];
 pub enum ProfileError {
     #[error("no inverse dynamics: {0}")]
     Inverse(#[from] InverseError),
-    #[error("{trusted} trusted samples are too few for a profile of {coefficients} coefficients")]
-    TooFewSamples { trusted: usize, coefficients: usize },
     #[error(transparent)]
     Fit(#[from] FitError),
     #[error(transparent)]
@@ -52,6 +51,9 @@ pub struct ProfileFit {
     /// included: what the penalty leaves of the coefficients' freedom.
     pub effective_params: f64,
     pub span_s: f64,
+    /// The spline's interior knots (s from the first sample): equal steps of the
+    /// joint's measured travel over the span.
+    pub knots_s: Vec<f64>,
     /// The fitted B-spline coefficients (N m).
     pub values_nm: Vec<f64>,
     pub rms_deg: f64,
@@ -75,10 +77,12 @@ pub struct TorqueProfiles {
     pub failed: Vec<FailedCandidate>,
 }
 
-/// A joint's inverse-dynamics remainder and the samples it is trusted on.
+/// A joint's inverse-dynamics remainder, the samples it is trusted on and the joint's
+/// filtered angular rate (rad/s), which places the profile's knots.
 struct Remainder {
     torque_nm: Vec<f64>,
     trusted: Vec<bool>,
+    rate_rad_s: Vec<f64>,
 }
 
 /// The inverse dynamics of `base`'s data under its model: the sample times from the
@@ -96,13 +100,16 @@ fn remainders(base: &Problem) -> Result<(Vec<f64>, [Remainder; 2], Option<f64>),
     let t0 = kin.time_s[0];
     let time: Vec<f64> = kin.time_s.iter().map(|t| t - t0).collect();
     let lock_s = kin.knee_lock.map(|l| time[l]);
+    let rate = |j: ProfileJoint| kin.qd.iter().map(|qd| j.rate_rad_s(qd)).collect();
     let hip = Remainder {
         torque_nm: s.remainder_nm.hip,
         trusted,
+        rate_rad_s: rate(ProfileJoint::Hip),
     };
     let knee = Remainder {
         torque_nm: s.remainder_nm.knee,
         trusted: knee_trusted,
+        rate_rad_s: rate(ProfileJoint::Knee),
     };
     Ok((time, [hip, knee], lock_s))
 }
@@ -159,7 +166,7 @@ fn effective_params(
 }
 
 /// Fit one joint's penalised profile at `weight` over `span_s` on top of the
-/// baseline, started from the least-squares profile of the joint's remainder.
+/// baseline, started from the penalised least-squares profile of the joint's remainder.
 fn fit_joint(
     base: &Problem,
     base_fit: &FitReport,
@@ -177,11 +184,14 @@ fn fit_joint(
         .filter(|(_, ok)| **ok)
         .map(|((t, r), _)| (*t, *r))
         .unzip();
-    let start = least_squares(k, &t, &r, span_s).ok_or(ProfileError::TooFewSamples {
-        trusted: t.len(),
-        coefficients: k,
-    })?;
-    let shape = Arc::new(TorqueProfile::new(joint, k, span_s));
+    let shape = Arc::new(TorqueProfile::by_travel(
+        joint,
+        k,
+        span_s,
+        time_s,
+        &remainder.rate_rad_s,
+    ));
+    let start = shape.start_through(&t, &r);
     let mut p = super::with_effect(base, &base_fit.fitted, shape.clone());
     let last = p.effects.len() - 1;
     let bounds = &p.effects[last].effect.params()[..k];
@@ -216,6 +226,7 @@ fn fit_joint(
         penalty_weight: weight,
         effective_params: edf,
         span_s,
+        knots_s: shape.knots().iter().map(|u| u * span_s).collect(),
         values_nm: values[..k].to_vec(),
         rms_deg: (rss / n_obs as f64).sqrt(),
         delta_bic: bic(rss, n_obs, 0) + edf * (n_obs as f64).ln() - base_fit.bic,
