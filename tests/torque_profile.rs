@@ -4,7 +4,8 @@
 
 use nalgebra::Vector3;
 use std::sync::Arc;
-use walkcycle::diagnose::profile::fit_profiles;
+use walkcycle::diagnose::profile::{ProfileError, fit_profiles};
+use walkcycle::effects::profile::PENALISED_COEFFICIENTS;
 use walkcycle::effects::{ActiveEffect, Effect, builtin};
 use walkcycle::fit::synthetic::Synthesis;
 use walkcycle::fit::{Method, fit};
@@ -92,4 +93,32 @@ fn a_profile_by_name_is_the_baseline_at_its_off_values() {
     let [hip, knee] = p.torques(&on.values, 0.2, &q, &q);
     assert_eq!(hip, 0.0);
     assert!(knee > 0.0 && knee <= 4.0, "{knee}");
+}
+
+#[test]
+fn a_swing_too_short_for_a_profile_gets_none_and_says_why() {
+    // 12 samples at 120 Hz: the filter's end effects leave 2 trusted torques.
+    let mut s = Synthesis::trial_like();
+    s.samples = 12;
+    let base = s.baseline_problem().unwrap();
+    let base_fit = fit(&base, Method::LevenbergMarquardt).unwrap();
+    let profiles = fit_profiles(&base, &base_fit);
+    assert!(profiles.fits.is_empty());
+    let failed: Vec<&str> = profiles.failed.iter().map(|f| f.effect.as_str()).collect();
+    assert_eq!(failed, ["hip_torque_profile", "knee_torque_profile"]);
+    let too_few = |trusted| {
+        let coefficients = PENALISED_COEFFICIENTS;
+        ProfileError::TooFewSamples {
+            trusted,
+            coefficients,
+        }
+        .to_string()
+    };
+    for f in &profiles.failed {
+        assert!(
+            (0..PENALISED_COEFFICIENTS).any(|n| f.error == too_few(n)),
+            "{}",
+            f.error
+        );
+    }
 }

@@ -34,6 +34,8 @@ pub const PENALTY_WEIGHTS: [f64; 3] = [0.1, 0.2, 0.4];
 pub enum ProfileError {
     #[error("no inverse dynamics: {0}")]
     Inverse(#[from] InverseError),
+    #[error("{trusted} trusted samples are too few for a profile of {coefficients} coefficients")]
+    TooFewSamples { trusted: usize, coefficients: usize },
     #[error(transparent)]
     Fit(#[from] FitError),
     #[error(transparent)]
@@ -184,6 +186,14 @@ fn fit_joint(
         .filter(|(_, ok)| **ok)
         .map(|((t, r), _)| (*t, *r))
         .unzip();
+    // Fewer trusted torques than coefficients: the swing is too short for a profile
+    // (its start would be the penalty's alone).
+    if t.len() < k {
+        return Err(ProfileError::TooFewSamples {
+            trusted: t.len(),
+            coefficients: k,
+        });
+    }
     let shape = Arc::new(TorqueProfile::by_travel(
         joint,
         k,
