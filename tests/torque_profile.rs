@@ -4,7 +4,8 @@
 
 use nalgebra::Vector3;
 use std::sync::Arc;
-use walkcycle::diagnose::profile::fit_profiles;
+use walkcycle::diagnose::profile::{ProfileError, fit_profiles};
+use walkcycle::effects::profile::PENALISED_COEFFICIENTS;
 use walkcycle::effects::{ActiveEffect, Effect, builtin};
 use walkcycle::fit::synthetic::Synthesis;
 use walkcycle::fit::{Method, fit};
@@ -45,17 +46,13 @@ fn profile_correlation(hidden: ActiveEffect, seed: u64, profile: &str, joint: us
 
 const SEEDS: [u64; 8] = [1, 2, 3, 4, 5, 6, 7, 8];
 
-/// The correlations of eight seeds: at least 0.9 on seven, the median at least 0.95
-/// and none below 0.85. (The knee spring's torque turns from −1.4 to +1 N m in the
-/// last 25 ms before the lock, too late to move the knee: on seed 5 the profile stays
-/// near −1 there and correlates 0.88 overall.)
+/// The correlations of eight seeds: every one at least 0.9, the median at least 0.95.
 fn assert_follows(what: &str, correlations: &[f64]) {
     let mut sorted = correlations.to_vec();
     sorted.sort_by(f64::total_cmp);
-    let above = sorted.iter().filter(|c| **c >= 0.9).count();
     let median = 0.5 * (sorted[3] + sorted[4]);
     assert!(
-        above >= 7 && median >= 0.95 && sorted[0] >= 0.85,
+        sorted[0] >= 0.9 && median >= 0.95,
         "{what}: correlations {correlations:?}"
     );
 }
@@ -96,4 +93,32 @@ fn a_profile_by_name_is_the_baseline_at_its_off_values() {
     let [hip, knee] = p.torques(&on.values, 0.2, &q, &q);
     assert_eq!(hip, 0.0);
     assert!(knee > 0.0 && knee <= 4.0, "{knee}");
+}
+
+#[test]
+fn a_swing_too_short_for_a_profile_gets_none_and_says_why() {
+    // 12 samples at 120 Hz: the filter's end effects leave 2 trusted torques.
+    let mut s = Synthesis::trial_like();
+    s.samples = 12;
+    let base = s.baseline_problem().unwrap();
+    let base_fit = fit(&base, Method::LevenbergMarquardt).unwrap();
+    let profiles = fit_profiles(&base, &base_fit);
+    assert!(profiles.fits.is_empty());
+    let failed: Vec<&str> = profiles.failed.iter().map(|f| f.effect.as_str()).collect();
+    assert_eq!(failed, ["hip_torque_profile", "knee_torque_profile"]);
+    let too_few = |trusted| {
+        let coefficients = PENALISED_COEFFICIENTS;
+        ProfileError::TooFewSamples {
+            trusted,
+            coefficients,
+        }
+        .to_string()
+    };
+    for f in &profiles.failed {
+        assert!(
+            (0..PENALISED_COEFFICIENTS).any(|n| f.error == too_few(n)),
+            "{}",
+            f.error
+        );
+    }
 }
