@@ -18,7 +18,7 @@ use std::path::PathBuf;
     walkcycle inverse-dynamics --data swing.csv --cutoff-hz 10 --json\n  \
     walkcycle inverse-dynamics --data swing.csv --out torques.csv --report id/\n  \
     walkcycle inverse-dynamics --data data/c3d/Vicon_analysis.c3d --preset realistic-segments\n  \
-    walkcycle inverse-dynamics --data data/c3d/Vicon_analysis.c3d --preset realistic-segments --param L=0.86 --param L1_frac=0.484\n  \
+    walkcycle inverse-dynamics --data data/c3d/Vicon_analysis.c3d --preset realistic-segments --param L=0.862 --param L1_frac=0.482\n  \
     walkcycle inverse-dynamics --data walk_IK.mot --grf walk_grf.mot --leg l --swing 2\n\n\
     Torques in N m, positive when they flex the joint (hip flexion = sigma - theta, knee \
     flexion = sigma - phi; the stance-ankle torque turns theta counter-clockwise), as the \
@@ -28,8 +28,9 @@ use std::path::PathBuf;
     extension positive, N m/kg) are compared with the net hip and knee torques after the \
     sign change, times the model's body mass, as stored and low-passed by the angles' own \
     filter. A trial's swing is filtered together with up to 1 s of the trial on each side, \
-    so its ends need no padding. Scale the walker to the subject (--param L=..., \
-    --param L1_frac=...) before comparing segments. See docs/inverse_dynamics.md.")]
+    so its ends need no padding. Scale the walker to the subject (the --param L=... \
+    --param L1_frac=... that `walkcycle swings` prints for a trial from joint centres) before \
+    comparing segments. See docs/inverse_dynamics.md.")]
 pub struct InverseArgs {
     #[command(flatten)]
     pub model: ModelArgs,
