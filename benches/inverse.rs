@@ -1,6 +1,7 @@
 //! Inverse dynamics of one swing (thesis trial 2: 48 samples at 120 Hz, filtered at
 //! 6 Hz, differentiated, torques at every sample) and the screening of every built-in
-//! effect against its remainder. Targets: ≤ 1 ms and ≤ 5 ms on a 2-core machine.
+//! effect against its remainder. Targets: ≤ 1 ms and ≤ 5 ms on a 2-core machine. And a
+//! whole C3D trial through the request layer.
 
 use walkcycle::data::read_measurement_csv;
 use walkcycle::effects::{builtin, builtin_names};
@@ -44,4 +45,16 @@ fn screen_all_builtin_effects(bencher: divan::Bencher) {
         .map(|n| builtin(n).unwrap())
         .collect();
     bencher.bench(|| divan::black_box(screen(&kin, &model, &[], &candidates).unwrap().len()));
+}
+
+/// The whole Vicon trial (read, cut, every complete swing filtered with the trial
+/// around it, and compared with its Plug-in Gait moments), as `walkcycle
+/// inverse-dynamics --data data/c3d/Vicon_analysis.c3d` does it.
+#[divan::bench(sample_count = 30)]
+fn inverse_dynamics_of_the_vicon_trial(bencher: divan::Bencher) {
+    use walkcycle::config::ModelConfig;
+    use walkcycle::requests::inverse::{InverseDynamicsRequest, run_inverse_dynamics};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/c3d/Vicon_analysis.c3d");
+    let req = InverseDynamicsRequest::new(ModelConfig::default(), path.into());
+    bencher.bench(|| divan::black_box(run_inverse_dynamics(&req).unwrap().1.len()));
 }
