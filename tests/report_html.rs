@@ -40,8 +40,18 @@ fn assert_references_resolve(page: &Path, refs: &[String]) {
 fn the_demo_report_has_no_broken_link_and_reads_at_a_glance() {
     let dir = std::env::temp_dir().join(format!("walkcycle-report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let (code, _, err) = cli(&["demo", "--report", dir.to_str().unwrap()]);
+    let (code, out, err) = cli(&["demo", "--report", dir.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
+    // The Plug-in Gait sample's five complete swings, each against the file's moments.
+    let compared = out
+        .lines()
+        .filter(|l| l.trim_start().starts_with("swing ") && l.contains("knee r "))
+        .count();
+    assert_eq!(compared, 5, "{out}");
+    assert!(
+        out.contains("on the subject's walker (L = 0.862 m"),
+        "{out}"
+    );
     for page in ["diagnosis", "fit"] {
         let path = dir.join(page).join("index.html");
         let html = std::fs::read_to_string(&path).unwrap();
@@ -88,6 +98,16 @@ fn the_demo_report_has_no_broken_link_and_reads_at_a_glance() {
         trial.contains("subject01_walk_IK"),
         "trial: the data file by name"
     );
+    // The inverse dynamics of the Plug-in Gait sample: one torque plot per swing.
+    let inverse_page = dir.join("inverse/index.html");
+    let inverse = std::fs::read_to_string(&inverse_page).unwrap();
+    let refs = references(&inverse);
+    assert_eq!(
+        refs.iter().filter(|r| r.starts_with("torque")).count(),
+        5,
+        "{refs:?}"
+    );
+    assert_references_resolve(&inverse_page, &refs);
 }
 
 /// `walkcycle simulate --gait walk --steps 4 FLAG PATH`, which must succeed.

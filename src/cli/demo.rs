@@ -14,6 +14,7 @@ use clap::Args;
 use std::path::PathBuf;
 
 const TRIAL2: &str = include_str!("../../data/thesis/trial02.csv");
+const VICON_C3D: &[u8] = include_bytes!("../../data/c3d/Vicon_analysis.c3d");
 
 #[derive(Args, Debug)]
 pub struct DemoArgs {
@@ -163,8 +164,10 @@ pub fn run(a: &DemoArgs) -> Result<(), String> {
         )?;
     }
     real_trial(&a.report)?;
+    plugin_gait_trial(&a.report)?;
     println!(
-        "\nreport: {}/diagnosis/index.html, {}/fit/index.html and {}/trial/index.html",
+        "\nreport: {}/diagnosis/index.html, {}/fit/index.html, {}/trial/index.html and {}/inverse/index.html",
+        a.report.display(),
         a.report.display(),
         a.report.display(),
         a.report.display()
@@ -277,4 +280,111 @@ fn real_trial(report_dir: &std::path::Path) -> Result<(), String> {
         "   (every swing: walkcycle diagnose --stepwise --filtered --data {ik_path} --grf data/opensim/subject01/subject01_walk_grf.mot)"
     );
     report::write_diagnosis(&report_dir.join("trial"), &base, &d, &[])
+}
+
+/// Step 6: inverse dynamics of a Vicon Plug-in Gait trial against the joint moments
+/// Plug-in Gait stored in it, on the default walker and, with realistic segments, on
+/// the walker scaled to the subject's joint centres.
+fn plugin_gait_trial(report_dir: &std::path::Path) -> Result<(), String> {
+    println!(
+        "\n6. Inverse dynamics against another tool: Vicon's Plug-in Gait sample (data/c3d/Vicon_analysis.c3d):"
+    );
+    // The C3D reader reads from disk (c3dio refuses this file from memory).
+    let path = std::env::temp_dir().join(format!("walkcycle-demo-{}.c3d", std::process::id()));
+    std::fs::write(&path, VICON_C3D)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let compared = compare_with_plugin_gait(&path, report_dir);
+    let _ = std::fs::remove_file(&path);
+    compared
+}
+
+fn compare_with_plugin_gait(
+    path: &std::path::Path,
+    report_dir: &std::path::Path,
+) -> Result<(), String> {
+    use crate::config::ModelConfig;
+    use crate::data::{TrialOptions, read_swings};
+    use crate::requests::{InverseDynamicsRequest, InverseSwing, run_inverse_dynamics};
+    let run = |model: ModelConfig| -> Result<Vec<InverseSwing>, String> {
+        let req = InverseDynamicsRequest::new(model, path.to_path_buf());
+        Ok(run_inverse_dynamics(&req).map_err(|e| e.to_string())?.1)
+    };
+    let figure = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
+    let default_walker = run(ModelConfig::default())?;
+    println!(
+        "   hip and knee torques (6 Hz, the default 70 kg walker) against Plug-in Gait's moments, r as stored (and with theirs at 6 Hz too):"
+    );
+    for s in &default_walker {
+        let Some(r) = &s.reference else { continue };
+        let joint = |g: &crate::inverse::reference::JointAgreement| {
+            format!(
+                "r {} ({})",
+                figure(g.correlation),
+                figure(g.filtered.and_then(|f| f.correlation))
+            )
+        };
+        println!(
+            "   swing {} {:<5}  hip {}  knee {}",
+            s.number.unwrap_or(0),
+            crate::data::opensim::leg_name(s.torques.leg),
+            joint(&r.hip),
+            joint(&r.knee)
+        );
+    }
+    let torques: Vec<_> = default_walker.iter().map(|s| s.torques.clone()).collect();
+    report::write_inverse_dynamics(&report_dir.join("inverse"), &torques)?;
+    // The same on the subject's walker, point masses against realistic segments.
+    let subject = read_swings(path, &TrialOptions::default())
+        .map_err(|e| e.to_string())?
+        .trial
+        .subject
+        .and_then(|s| s.walker)
+        .ok_or("the sample's joint centres give the subject's walker")?;
+    let mut scaled = ModelConfig::default();
+    scaled
+        .params
+        .set("L", subject.leg_length_m)
+        .map_err(|e| e.to_string())?;
+    scaled
+        .params
+        .set("L1_frac", subject.thigh_length_frac)
+        .map_err(|e| e.to_string())?;
+    let segments = scaled
+        .clone()
+        .with_preset("realistic-segments")
+        .map_err(|e| e.to_string())?;
+    let mean_knee = |swings: &[InverseSwing]| {
+        let c: Vec<f64> = swings
+            .iter()
+            .filter_map(|s| s.reference.as_ref()?.knee.correlation)
+            .collect();
+        c.iter().sum::<f64>() / c.len().max(1) as f64
+    };
+    let knee_size = |swings: &[InverseSwing]| {
+        let a: Vec<f64> = swings
+            .iter()
+            .filter_map(|s| s.reference.as_ref()?.knee.filtered?.amplitude_ratio)
+            .collect();
+        let (lo, hi) = a
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(*v), h.max(*v))
+            });
+        format!("{lo:.2}-{hi:.2}")
+    };
+    let (point, real) = (run(scaled)?, run(segments)?);
+    println!(
+        "   on the subject's walker (L = {:.3} m, L1_frac = {:.3}, from the joint centres): mean knee r {:.2} with point masses, {:.2} with realistic segments; knee torque {} (segments) and {} (point masses) of Plug-in Gait's size",
+        subject.leg_length_m,
+        subject.thigh_length_frac,
+        mean_knee(&point),
+        mean_knee(&real),
+        knee_size(&real),
+        knee_size(&point)
+    );
+    println!(
+        "   (walkcycle inverse-dynamics --data data/c3d/Vicon_analysis.c3d --preset realistic-segments --param L={:.3} --param L1_frac={:.3})",
+        subject.leg_length_m, subject.thigh_length_frac
+    );
+    Ok(())
 }
