@@ -48,10 +48,15 @@ fn the_demo_report_has_no_broken_link_and_reads_at_a_glance() {
         .filter(|l| l.trim_start().starts_with("swing ") && l.contains("knee r "))
         .count();
     assert_eq!(compared, 5, "{out}");
-    assert!(
-        out.contains("on the subject's walker (L = 0.862 m"),
-        "{out}"
-    );
+    // The subject's walker: hip to floor from the sample's joint centres (thigh 0.416
+    // m, shank 0.374-0.380 m, ankle centre 0.067-0.072 m up, measured apart).
+    let l_m: f64 = out
+        .split("on the subject's walker (L = ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no subject's walker in:\n{out}"));
+    assert!((l_m - (0.416 + 0.377 + 0.0695)).abs() < 0.005, "L = {l_m}");
     for page in ["diagnosis", "fit"] {
         let path = dir.join(page).join("index.html");
         let html = std::fs::read_to_string(&path).unwrap();

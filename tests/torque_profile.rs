@@ -9,6 +9,7 @@ use walkcycle::effects::profile::PENALISED_COEFFICIENTS;
 use walkcycle::effects::{ActiveEffect, Effect, builtin};
 use walkcycle::fit::synthetic::Synthesis;
 use walkcycle::fit::{Method, fit};
+use walkcycle::inverse::KNEE_LOCK_DEG;
 use walkcycle::inverse::reference::correlation;
 
 /// The correlation of the fitted `profile`'s torque with the hidden effect's torque
@@ -31,7 +32,7 @@ fn profile_correlation(hidden: ActiveEffect, seed: u64, profile: &str, joint: us
     let (mut ours, mut truth) = (Vec::new(), Vec::new());
     for k in 0..m.len() {
         let q = Vector3::new(m.theta_rad[k], m.sigma_rad[k], m.phi_rad[k]);
-        let locked = (m.sigma_rad[k] - m.phi_rad[k]).to_degrees() <= 0.1;
+        let locked = (m.sigma_rad[k] - m.phi_rad[k]).to_degrees() <= KNEE_LOCK_DEG;
         if joint == 1 && locked {
             break;
         }

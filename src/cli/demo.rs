@@ -340,19 +340,23 @@ fn compare_with_plugin_gait(
         .subject
         .and_then(|s| s.walker)
         .ok_or("the sample's joint centres give the subject's walker")?;
-    let mut scaled = ModelConfig::default();
-    scaled
-        .params
-        .set("L", subject.leg_length_m)
-        .map_err(|e| e.to_string())?;
-    scaled
-        .params
-        .set("L1_frac", subject.thigh_length_frac)
-        .map_err(|e| e.to_string())?;
-    let segments = scaled
-        .clone()
-        .with_preset("realistic-segments")
-        .map_err(|e| e.to_string())?;
+    // As `--preset ... --param L=... --param L1_frac=...`: the flags over the preset.
+    let on_subject = |model: ModelConfig| -> Result<ModelConfig, String> {
+        let mut model = model;
+        model
+            .set_param("L", subject.leg_length_m)
+            .map_err(|e| e.to_string())?;
+        model
+            .set_param("L1_frac", subject.thigh_length_frac)
+            .map_err(|e| e.to_string())?;
+        Ok(model)
+    };
+    let scaled = on_subject(ModelConfig::default())?;
+    let segments = on_subject(
+        ModelConfig::default()
+            .with_preset("realistic-segments")
+            .map_err(|e| e.to_string())?,
+    )?;
     let mean_knee = |swings: &[InverseSwing]| {
         let c: Vec<f64> = swings
             .iter()

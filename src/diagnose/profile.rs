@@ -102,7 +102,13 @@ fn remainders(base: &Problem) -> Result<(Vec<f64>, [Remainder; 2], Option<f64>),
     let t0 = kin.time_s[0];
     let time: Vec<f64> = kin.time_s.iter().map(|t| t - t0).collect();
     let lock_s = kin.knee_lock.map(|l| time[l]);
-    let rate = |j: ProfileJoint| kin.qd.iter().map(|qd| j.rate_rad_s(qd)).collect();
+    // Flexion is linear in the angles: the flexion of the angles' rates is its rate.
+    let rate = |j: ProfileJoint| {
+        kin.qd
+            .iter()
+            .map(|qd| j.joint().flexion_rad(&(*qd).into()))
+            .collect()
+    };
     let hip = Remainder {
         torque_nm: s.remainder_nm.hip,
         trusted,

@@ -14,6 +14,7 @@
 //! (P-spline).
 
 use super::{Effect, EffectParam};
+use crate::cycle::anatomy::Joint;
 use nalgebra::{DMatrix, DVector, Vector3};
 use std::sync::Arc;
 
@@ -45,12 +46,11 @@ impl ProfileJoint {
         }
     }
 
-    /// The joint's angular rate (rad/s) at the coordinates' rates `qd` (θ̇, σ̇, φ̇): the
-    /// thigh's relative to the stance leg, the shank's relative to the thigh.
-    pub fn rate_rad_s(self, qd: &Vector3<f64>) -> f64 {
+    /// The anatomical joint it drives (whose flexion it flexes).
+    pub fn joint(self) -> Joint {
         match self {
-            Self::Hip => qd[1] - qd[0],
-            Self::Knee => qd[2] - qd[1],
+            Self::Hip => Joint::Hip,
+            Self::Knee => Joint::Knee,
         }
     }
 

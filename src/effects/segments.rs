@@ -3,11 +3,12 @@
 //! table after Dempster: masses, centres of mass with the foot in the shank, radii of
 //! gyration), by one fraction. `segment_inertia` adds one radius of gyration to both
 //! segments and cannot move the shank's centre of mass (0.437 of its length in the
-//! thesis, 0.523 of the knee-to-floor shank with the foot): this candidate reaches the published segments
-//! exactly, at 1.
+//! thesis, 0.523 of the knee-to-floor shank with the foot): this candidate reaches the
+//! published segments exactly, at 1.
 
+use super::builtin::param;
 use super::{Effect, EffectParam, ModelInputs};
-use crate::config::PRESETS;
+use crate::config::ModelConfig;
 use crate::model::{ParamError, Params};
 
 /// The preset whose segments the blend goes toward.
@@ -24,20 +25,7 @@ pub struct SegmentBlend {
 impl SegmentBlend {
     pub fn new() -> Self {
         Self {
-            params: vec![
-                EffectParam {
-                    name: "fraction".into(),
-                    unit: "1",
-                    lower: 0.0,
-                    upper: 1.5,
-                    off: 0.0,
-                    start: 0.5,
-                    scale: 0.1,
-                    free: true,
-                    plausible: [0.0, 1.5],
-                }
-                .plausible(0.0, 1.2),
-            ],
+            params: vec![param("fraction", "1", 0.0, 1.5, 0.0, 0.5, 0.1).plausible(0.0, 1.2)],
             published: published(),
         }
     }
@@ -49,18 +37,17 @@ impl Default for SegmentBlend {
     }
 }
 
-/// The `[params]` of the built-in preset [`PRESET`] (tested to parse).
+/// The parameters the built-in preset [`PRESET`] sets, with their values, as the model
+/// file reader reads them (tested to be all six).
 fn published() -> Vec<(String, f64)> {
-    let text = PRESETS
-        .iter()
-        .find(|(n, _)| *n == PRESET)
-        .map_or("", |p| p.1);
-    let table: toml::Table = text.parse().unwrap_or_default();
-    let params = table.get("params").and_then(toml::Value::as_table);
-    params
+    let Ok(preset) = ModelConfig::default().with_preset(PRESET) else {
+        return Vec::new();
+    };
+    let params = preset.params;
+    preset
+        .params_given
         .into_iter()
-        .flatten()
-        .filter_map(|(k, v)| Some((k.clone(), v.as_float()?)))
+        .filter_map(|name| Some((name.clone(), params.get(&name).ok()?)))
         .collect()
 }
 

@@ -297,9 +297,9 @@ pub fn jacobian(problem: &Problem, x: &[f64]) -> Result<DMatrix<f64>, ProblemErr
     let n = x.len();
     let m = 3 * problem.samples();
     let mut j = DMatrix::zeros(m, n);
-    for c in 0..n {
+    let steps = optimize::difference_steps(&problem.free, x);
+    for (c, &h) in steps.iter().enumerate() {
         let f = &problem.free[c];
-        let h = 1e-6 * f.scale.max(x[c].abs());
         let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
         xp[c] = (x[c] + h).min(f.upper);
         xm[c] = (x[c] - h).max(f.lower);

@@ -129,10 +129,11 @@ fn filtered_runs(
     out
 }
 
-/// Compare `swing` with `reference` (the swinging leg's moments over the whole trial,
-/// sampled at `rate_hz`); `first_sample` is the index in the trial of the swing's
-/// first sample, `trusted` the swing's samples whose torques the filter's end effects
-/// leave alone and `cutoff_hz` the angles' low-pass (None: unfiltered).
+/// Compare `swing` with `reference` (the swinging leg's moments over the whole trial);
+/// `first_sample` is the index in the trial of the swing's first sample, `trusted` the
+/// swing's samples whose torques the filter's end effects leave alone and `filter` the
+/// angles' low-pass at the trial's rate (None: the angles were not filtered, and the
+/// reference is compared only as stored).
 pub fn compare(
     swing: &SwingTorques,
     trusted: &[bool],
