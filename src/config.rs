@@ -38,7 +38,7 @@
 use crate::cycle::{Gait, ImpactLaw, SimOptions, ToeOffRule};
 use crate::effects::{ActiveEffect, Effect, EffectParam};
 use crate::integrate::Method;
-use crate::model::walker::{BodyPlan, BodySpec, Layout, Segment, StanceLeg};
+use crate::model::walker::{BodyPlan, BodySpec, Layout, MAX_LEG_BODIES, Segment, StanceLeg};
 use crate::model::{Errata, Model, Params};
 use std::path::Path;
 use std::sync::Arc;
@@ -240,6 +240,12 @@ impl ModelConfig {
             origin: label.to_string(),
             message,
         };
+        if text.len() as u64 > MAX_MODEL_FILE_BYTES {
+            return Err(err(format!(
+                "{} bytes of model text: a model file may hold at most {MAX_MODEL_FILE_BYTES}",
+                text.len()
+            )));
+        }
         let doc: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| err(e.to_string()))?;
@@ -351,12 +357,20 @@ fn check_effect_value(e: &dyn Effect, param: &str, value: f64) -> Result<(), Str
 /// A model file's label (its path) and text.
 fn read_text(path: &Path) -> Result<(String, String), ConfigError> {
     let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+    let fail = |message: String| ConfigError {
         origin: label.clone(),
-        message: format!("cannot read: {e}"),
-    })?;
+        message,
+    };
+    let bytes = crate::data::plausibility::read_at_most(path, MAX_MODEL_FILE_BYTES)
+        .map_err(|e| fail(format!("cannot read: {e}")))?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| fail("cannot read: the content is not UTF-8 text".into()))?;
     Ok((label, text))
 }
+
+/// The largest model file (or model text) taken (bytes): a model file with every
+/// section filled is a few kB; [`MAX_LEG_BODIES`] bodies fit many times over.
+pub const MAX_MODEL_FILE_BYTES: u64 = 1 << 20;
 
 fn number(v: &toml::Value) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
@@ -465,6 +479,12 @@ fn apply_layout(
                 let list = v
                     .as_array()
                     .ok_or_else(|| format!("bodies must be an array of tables, found {v}"))?;
+                if list.len() > MAX_LEG_BODIES {
+                    return Err(format!(
+                        "{} bodies: a leg may have at most {MAX_LEG_BODIES}",
+                        list.len()
+                    ));
+                }
                 let mut out = Vec::new();
                 for (i, b) in list.iter().enumerate() {
                     out.push(body_spec(b).map_err(|m| format!("bodies[{i}]: {m}"))?);

@@ -12,7 +12,7 @@ use crate::diagnose::stepwise::add_in_turn;
 use crate::diagnose::{DiagnoseOptions, Diagnosis, diagnose_with, floor, stepwise};
 use crate::effects::Effect;
 use crate::fit::{
-    Anchor, Budget, FitError, FitReport, FreeParam, INITIAL_STATE_NAMES, Method, Problem,
+    Anchor, Budget, FitError, FitReport, FreeParam, INITIAL_STATE_NAMES, Meter, Method, Problem,
     ProblemError, fit, with_effect,
 };
 use crate::model::Errata;
@@ -517,11 +517,30 @@ pub struct FitOutcome {
 }
 
 pub fn run_fit(req: &FitRequest) -> Result<FitOutcome, RequestError> {
-    let base = req.problem()?;
+    run_fit_within(req, None)
+}
+
+/// The request's problem on one deadline: `meter`'s (shared with other requests, as
+/// the swings of one trial share theirs), else its own budget's from now.
+fn metered_problem(req: &FitRequest, meter: Option<&Meter>) -> Result<Problem, RequestError> {
+    let p = req.problem()?;
+    Ok(match meter {
+        Some(m) => p.within(m),
+        None => p.metered(),
+    })
+}
+
+/// As [`run_fit`], within `meter`'s deadline when given. One deadline covers the
+/// whole request: the baseline and every effect added.
+pub(crate) fn run_fit_within(
+    req: &FitRequest,
+    meter: Option<&Meter>,
+) -> Result<FitOutcome, RequestError> {
+    let base = metered_problem(req, meter)?;
     if req.add.is_empty() {
         let report = fit(&base, req.method)?;
         return Ok(FitOutcome {
-            problem: base,
+            problem: base.unmetered(),
             report,
             baseline: None,
         });
@@ -535,9 +554,9 @@ pub fn run_fit(req: &FitRequest) -> Result<FitOutcome, RequestError> {
         .pop()
         .expect("one model per effect added");
     Ok(FitOutcome {
-        problem,
+        problem: problem.unmetered(),
         report,
-        baseline: Some((base, before)),
+        baseline: Some((base.unmetered(), before)),
     })
 }
 
@@ -558,10 +577,19 @@ pub fn run_diagnosis(
     req: &FitRequest,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Problem, Diagnosis), RequestError> {
-    let base = req.problem()?;
+    run_diagnosis_within(req, None, progress)
+}
+
+/// As [`run_diagnosis`], within `meter`'s deadline when given.
+pub(crate) fn run_diagnosis_within(
+    req: &FitRequest,
+    meter: Option<&Meter>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Problem, Diagnosis), RequestError> {
+    let base = metered_problem(req, meter)?;
     let candidates = req.model.effects().candidates();
     let d = diagnose_with(&base, &candidates, &req.diagnosis, progress)?;
-    Ok((base, d))
+    Ok((base.unmetered(), d))
 }
 
 #[cfg(test)]

@@ -12,8 +12,11 @@ pub use table::{BatchTable, SCHEMA, from_json, merge, to_csv, to_json};
 
 use crate::boundary::{fnv1a64, panic_text};
 use crate::diagnose::VerdictStatus;
+use crate::fit::Meter;
 use crate::fit::{Estimate, FitReport};
-use crate::requests::{FitRequest, RequestError, fit_document, run_diagnosis, run_fit};
+use crate::requests::{
+    FitRequest, RequestError, fit_document, run_diagnosis_within, run_fit_within,
+};
 use crate::shard::Shard;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
@@ -205,15 +208,15 @@ fn fitted_values(r: &FitReport) -> BTreeMap<String, FittedValue> {
         .collect()
 }
 
-fn fit_file(req: &FitRequest) -> Result<FileOutcome, RequestError> {
-    let out = run_fit(req)?;
+fn fit_file(req: &FitRequest, meter: Option<&Meter>) -> Result<FileOutcome, RequestError> {
+    let out = run_fit_within(req, meter)?;
     let document = fit_document(req, &out);
     let (before, delta_bic) = match &out.baseline {
         Some((_, b)) => (b.rms_deg, Some(out.report.bic - b.bic)),
         None if !req.free.is_empty() && !req.fix_initial_state => {
             let mut nominal = req.clone();
             nominal.free.clear();
-            let b = run_fit(&nominal)?.report;
+            let b = run_fit_within(&nominal, meter)?.report;
             (b.rms_deg, Some(out.report.bic - b.bic))
         }
         // The start holds the nominal parameters and the first sample's state.
@@ -241,8 +244,8 @@ fn fit_file(req: &FitRequest) -> Result<FileOutcome, RequestError> {
     Ok(FileOutcome { summary, document })
 }
 
-fn diagnose_file(req: &FitRequest) -> Result<FileOutcome, RequestError> {
-    let (problem, d) = run_diagnosis(req, &|| {})?;
+fn diagnose_file(req: &FitRequest, meter: Option<&Meter>) -> Result<FileOutcome, RequestError> {
+    let (problem, d) = run_diagnosis_within(req, meter, &|| {})?;
     let named = d
         .verdict
         .effect
@@ -297,12 +300,17 @@ fn run_file(
     kind: BatchKind,
     template: &FitRequest,
     file: &BatchFile,
+    meter: Option<&Meter>,
 ) -> Result<FileOutcome, String> {
+    // A trial whose budget is spent is not read again for its remaining swings.
+    if let Some(spent) = meter.and_then(Meter::exhausted) {
+        return Err(spent.to_string());
+    }
     let req = file_request(template, file);
     catch_unwind(AssertUnwindSafe(|| {
         match kind {
-            BatchKind::Fit => fit_file(&req),
-            BatchKind::Diagnose => diagnose_file(&req),
+            BatchKind::Fit => fit_file(&req, meter),
+            BatchKind::Diagnose => diagnose_file(&req, meter),
         }
         .map_err(|e| e.to_string())
     }))
@@ -312,6 +320,24 @@ fn run_file(
             panic_text(p.as_ref())
         ))
     })
+}
+
+/// One budget per trial: the swings of a trial file share the deadline that starts
+/// with its first swing (a long trial cut into many swings ends within the request's
+/// `--max-seconds`); plain files keep a budget each.
+#[derive(Default)]
+struct TrialMeters(std::sync::Mutex<BTreeMap<String, Meter>>);
+
+impl TrialMeters {
+    fn of(&self, file: &BatchFile, template: &FitRequest) -> Option<Meter> {
+        file.swing?;
+        let mut m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        Some(
+            m.entry(file.path.clone())
+                .or_insert_with(|| Meter::start(template.budget))
+                .clone(),
+        )
+    }
 }
 
 /// The request's settings as recorded in the table: readable options, and a digest of
@@ -358,11 +384,13 @@ pub fn run_batch(
             })?;
     }
     let names = result_names(files, kind.result_suffix());
+    let trials = TrialMeters::default();
     let rows = shard
         .indices(files.len())
         .par_iter()
         .map(|&i| {
-            let outcome = run_file(kind, template, &files[i]).and_then(|o| {
+            let meter = trials.of(&files[i], template);
+            let outcome = run_file(kind, template, &files[i], meter.as_ref()).and_then(|o| {
                 write_result(&names[i], &o.document)?;
                 Ok(o)
             });

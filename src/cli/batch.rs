@@ -125,6 +125,9 @@ pub fn run_files(
     let secs = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let swings = files.iter().any(|f| f.swing.is_some());
+    if swings {
+        every_swing_failed(&table)?;
+    }
     let across = swings.then(|| batch::across(&table));
     let Some(dir) = dir else {
         // Nothing was written: no row has a result file.
@@ -174,6 +177,23 @@ pub fn run_files(
         );
     }
     Ok(i32::from(table.failures() > 0))
+}
+
+/// A trial none of whose swings gave a result has nothing to show: an error (exit code
+/// 2) with every swing's reason, instead of a table of failures (exit code 1).
+fn every_swing_failed(table: &BatchTable) -> Result<(), String> {
+    if table.rows.is_empty() || table.failures() < table.rows.len() {
+        return Ok(());
+    }
+    let reasons: Vec<String> = table
+        .rows
+        .iter()
+        .map(|r| format!("{}: {}", r.file, r.error.as_deref().unwrap_or("failed")))
+        .collect();
+    Err(format!(
+        "no swing of the trial gave a result:\n{}",
+        reasons.join("\n")
+    ))
 }
 
 /// One line per file: the verdict, RMS before → after, the effect (for a diagnosis

@@ -58,6 +58,12 @@ pub struct InverseArgs {
     /// index.html into DIR.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
+    /// Take swings that break the plausibility rules of a human swing (as `fit`
+    /// does: angle ranges, units, sampling, duration; docs/plausibility.md); every
+    /// result then carries a warning saying what looked wrong. Without it such a swing
+    /// is refused (a trial's other swings still run).
+    #[arg(long)]
+    pub accept_implausible: bool,
 }
 
 pub fn run(a: &InverseArgs) -> Result<(), String> {
@@ -82,6 +88,7 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
         .refuse_for_csv()?;
     }
     req.added_mass = a.added_mass.clone();
+    req.accept_implausible = a.accept_implausible;
     let (doc, swings) = run_inverse_dynamics(&req).map_err(|e| e.flag_text())?;
     let torques: Vec<SwingTorques> = swings.iter().map(|s| s.torques.clone()).collect();
     if let Some(path) = &a.out {
@@ -95,6 +102,13 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
         super::print_json(&doc)
     } else {
         print!("{}", summary(&swings, req.cutoff_hz));
+        for r in doc["refused_swings"].as_array().into_iter().flatten() {
+            println!(
+                "swing {} refused: {}",
+                r["number"],
+                r["reason"].as_str().unwrap_or("")
+            );
+        }
         Ok(())
     }
 }
@@ -176,6 +190,9 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>) -> String {
                 crate::fit::rms(s.torque_nm.joint(j)),
                 crate::fit::rms(s.remainder_nm.joint(j))
             );
+        }
+        for w in &swing.warnings {
+            let _ = writeln!(o, "warning: {w}");
         }
         if let Some(r) = &swing.reference {
             let figure = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));

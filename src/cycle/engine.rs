@@ -14,6 +14,7 @@ use crate::model::walker::{BodyPlan, Layout, Leg};
 use crate::model::{Model, Params, Walker};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// A step taken by the stepper whose end has not been reached by the clock yet.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -129,7 +130,24 @@ pub struct Simulation {
     pub(super) gait: Gait,
     pub(super) options: SimOptions,
     pub(super) run: RunState,
+    pub(super) deadline: Deadline,
 }
+
+/// When a run must give up (the wall-clock budget of the fit it serves). Not part of
+/// the simulated state: two runs that differ only in their deadline compare equal,
+/// and a saved state does not carry it.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Deadline(Option<Instant>);
+
+impl PartialEq for Deadline {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// Steps between two looks at the clock: a step costs a microsecond or more, a look
+/// some tens of nanoseconds, and a budget's granularity is milliseconds.
+const DEADLINE_CHECK_STEPS: usize = 16;
 
 /// The equations of `phase` with the run's stance leg on the floor, under `torques`.
 /// A free function of the pieces, so the run's stepper can step it while it lives.
@@ -276,6 +294,7 @@ impl Simulation {
                 beyond_range_flagged: [false; 2],
                 stepper_has_extra: false,
             },
+            deadline: Deadline::default(),
         };
         sim.run.open_step.energy_start_j = sim.energy(&sim.run.y);
         if options.passive && phase == Phase::Swing {
@@ -410,6 +429,7 @@ impl Simulation {
             let pending = match self.run.pending {
                 Some(p) => p,
                 None => {
+                    self.check_deadline()?;
                     let p = self.take_step(extra)?;
                     self.run.pending = Some(p);
                     p
@@ -443,6 +463,24 @@ impl Simulation {
             self.flag_beyond_range();
         }
         Ok(())
+    }
+
+    /// Stop the run at `deadline` (None: run to the end): a fit's wall-clock budget then
+    /// reaches inside one long simulation.
+    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = Deadline(deadline);
+    }
+
+    /// An error once the deadline has passed (looked at every few steps).
+    fn check_deadline(&self) -> Result<(), SimError> {
+        match self.deadline.0 {
+            Some(d)
+                if self.run.stepper.steps % DEADLINE_CHECK_STEPS == 0 && Instant::now() >= d =>
+            {
+                Err(SimError::DeadlinePassed { t_s: self.run.t })
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Warn, once per joint, when a joint angle leaves its anatomical range.

@@ -15,6 +15,9 @@ pub enum SimError {
     Impact { t_s: f64, what: &'static str },
     #[error(transparent)]
     Choice(#[from] UnknownChoice),
+    /// The wall-clock deadline of the fit this run serves passed before it ended.
+    #[error("the wall-clock budget ran out at t = {t_s} s of the simulation")]
+    DeadlinePassed { t_s: f64 },
 }
 
 /// A model's parameter errors stay parameter errors; the rest are bad input.

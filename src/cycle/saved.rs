@@ -44,6 +44,7 @@ impl Simulation {
             gait: saved.gait,
             options: saved.options,
             run: saved.run,
+            deadline: Default::default(),
         })
     }
 }

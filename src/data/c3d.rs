@@ -16,7 +16,6 @@
 //! Frame `k` of the file (1-based, `POINT` first frame `f0`) is at time `(k − 1) / rate`,
 //! the clock Vicon's event times use.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 use c3dio::{C3d, ForcePlatformType};
@@ -27,6 +26,7 @@ use super::markers::{
     LegSegments, MarkerError, MarkerMapping, MarkerTrajectories, Progression, SubjectSegments, add,
     cross, dot, norm, scale, sub, unit,
 };
+use super::plausibility::{MAX_FILE_BYTES, read_at_most};
 use super::plugin_gait::{self, PluginGaitError};
 use super::trial::{AngleSource, ForcePlate, GaitEvent, GaitEventKind, Trial, TrialFormat};
 use crate::model::walker::Leg;
@@ -115,7 +115,7 @@ fn point_units(c3d: &C3d) -> String {
 
 fn load(path: &Path) -> Result<(C3d, Vec<u8>, String), C3dError> {
     let label = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| C3dError::Io {
+    let bytes = read_at_most(path, MAX_FILE_BYTES).map_err(|e| C3dError::Io {
         path: label.clone(),
         message: e.to_string(),
     })?;
@@ -131,7 +131,8 @@ fn load(path: &Path) -> Result<(C3d, Vec<u8>, String), C3dError> {
     // c3dio indexes and unwraps on the header's block numbers; a damaged file must be an
     // error, not a crash of the caller. (Its `from_bytes` refuses Vicon files that
     // `load_path` reads, so the file is read from disk.)
-    let parsed = catch_unwind(AssertUnwindSafe(|| C3d::load_path(path.to_path_buf())));
+    // Caught without the panic hook printing c3dio's message: the error below says it.
+    let parsed = crate::boundary::catch_quietly(|| C3d::load_path(path.to_path_buf()));
     match parsed {
         Ok(Ok(c3d)) => Ok((c3d, bytes, label)),
         Ok(Err(e)) => Err(C3dError::Malformed {
@@ -225,6 +226,7 @@ fn build_trial(
     let segments = centres
         .each_ref()
         .map(|c| LegSegments::from_centres(c, plane.up));
+    super::markers::check_segment_lengths(&centres, &segments).map_err(with_path)?;
     let angles_from = if use_pig_angles {
         let pig_legs =
             pig.leg_kinematics(&points, &segments)

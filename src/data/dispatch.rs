@@ -204,7 +204,8 @@ pub struct CutTrial {
 pub fn read_swings(path: &Path, options: &TrialOptions) -> Result<CutTrial, TrialError> {
     let trial = read_trial(path, options)?;
     let events = detect_events(&trial, options.events)?;
-    let swings = cut_swings(&trial, &events);
+    let mut swings = cut_swings(&trial, &events);
+    super::event_check::mark_contradicting_swings(&trial, &events, &mut swings);
     Ok(CutTrial {
         trial,
         events,

@@ -104,6 +104,92 @@ pub enum MarkerError {
          of walking to measure the angles in"
     )]
     NoProgression { travel_m: f64, min_m: f64 },
+
+    #[error(
+        "the {what} measures {length_m:.3} m between its joint centres (median over the \
+         trial), no human's does: allowed {} to {} m{}",
+        .range_m[0], .range_m[1], unit_hint(*.length_m, *.range_m)
+    )]
+    ImplausibleSegment {
+        what: &'static str,
+        length_m: f64,
+        range_m: [f64; 2],
+    },
+}
+
+/// What a length outside its range by a factor of 10, 100 or 1000 suggests.
+fn unit_hint(length_m: f64, [lo, hi]: [f64; 2]) -> String {
+    let fits = |v: f64| (lo..=hi).contains(&v);
+    for (factor, said, are) in [(1e3, "m", "mm"), (1e2, "m", "cm"), (10.0, "cm", "mm")] {
+        if fits(length_m / factor) {
+            return format!(
+                "; {factor}x too long: the coordinates look like {are} while the file's units \
+                 say {said} (fix the units in the file's header)"
+            );
+        }
+        if fits(length_m * factor) {
+            return format!(
+                "; {factor}x too short: the coordinates look like {said} while the file's \
+                 units say {are} (fix the units in the file's header)"
+            );
+        }
+    }
+    "; check the --markers mapping and the file's units".into()
+}
+
+/// Lengths a human thigh (hip to knee centre) and shank (knee to ankle centre) can
+/// have, m: children to the tallest adults, with room for markers placed off the
+/// joint centres (e.g. a hip at the pelvis's front).
+pub const SEGMENT_LENGTH_M: [f64; 2] = [0.15, 0.8];
+/// Distances a human's two hip centres can be apart, m.
+pub const PELVIS_WIDTH_M: [f64; 2] = [0.05, 0.7];
+
+/// The trial's segments (`segments`, from `centres`) checked against the human ranges
+/// [`SEGMENT_LENGTH_M`] and [`PELVIS_WIDTH_M`]: a file whose units are wrong (mm
+/// labelled m gives a 400 m thigh and reverses the walking direction) is refused
+/// instead of giving swings that are stance phases.
+pub fn check_segment_lengths(
+    centres: &[JointCentres; 2],
+    segments: &[Option<LegSegments>; 2],
+) -> Result<(), MarkerError> {
+    let out_of = |what, length_m: f64, range_m: [f64; 2]| {
+        (!(range_m[0]..=range_m[1]).contains(&length_m)).then_some(
+            MarkerError::ImplausibleSegment {
+                what,
+                length_m,
+                range_m,
+            },
+        )
+    };
+    for (s, [thigh, shank]) in segments
+        .iter()
+        .zip([["left thigh", "left shank"], ["right thigh", "right shank"]])
+    {
+        if let Some(s) = s {
+            if let Some(e) = out_of(thigh, s.thigh_m, SEGMENT_LENGTH_M)
+                .or_else(|| out_of(shank, s.shank_m, SEGMENT_LENGTH_M))
+            {
+                return Err(e);
+            }
+        }
+    }
+    let widths: Vec<f64> = centres[0]
+        .hip
+        .iter()
+        .zip(&centres[1].hip)
+        .filter_map(|(l, r)| Some(norm(sub((*l)?, (*r)?))))
+        .collect();
+    if widths.is_empty() {
+        return Ok(());
+    }
+    match out_of(
+        "pelvis (hip centre to hip centre)",
+        quantile(widths, 0.5),
+        PELVIS_WIDTH_M,
+    ) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 fn plural(n: usize) -> &'static str {

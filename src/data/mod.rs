@@ -27,6 +27,7 @@ mod c3d_events;
 mod csv;
 mod dispatch;
 mod error;
+pub mod event_check;
 pub mod events;
 mod markers;
 pub mod opensim;

@@ -379,21 +379,47 @@ fn time_findings(t: &[f64], out: &mut Vec<Implausibility>) {
 /// A file's bytes, refused beyond [`MAX_FILE_BYTES`] without reading further (so a
 /// device such as `/dev/zero` given as a data file ends in an error, not a hang).
 pub fn read_capped(path: &Path) -> Result<Vec<u8>, DataError> {
-    let label = path.display().to_string();
-    let io = |e: std::io::Error| DataError::Io {
-        path: label.clone(),
-        message: e.to_string(),
-    };
+    read_at_most(path, MAX_FILE_BYTES).map_err(|e| match e {
+        CappedReadError::Io(message) => DataError::Io {
+            path: path.display().to_string(),
+            message,
+        },
+        CappedReadError::TooLarge { max_bytes } => DataError::TooLarge {
+            path: path.display().to_string(),
+            max_bytes,
+        },
+    })
+}
+
+/// Why [`read_at_most`] gave no bytes; each reader words it in its own error type.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum CappedReadError {
+    #[error("{0}")]
+    Io(String),
+    #[error("it holds more than {max_bytes} bytes, the most this reader takes: not read further")]
+    TooLarge { max_bytes: u64 },
+}
+
+/// A file's bytes if it holds at most `max_bytes`: a regular file larger than that is
+/// refused from its size before it is opened, and anything else (a device such as
+/// `/dev/zero`, a pipe) is read no further than `max_bytes + 1` bytes, so an endless
+/// stream ends in an error instead of filling the memory.
+pub fn read_at_most(path: &Path, max_bytes: u64) -> Result<Vec<u8>, CappedReadError> {
+    let io = |e: std::io::Error| CappedReadError::Io(e.to_string());
+    let too_large = CappedReadError::TooLarge { max_bytes };
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.is_file()
+        && meta.len() > max_bytes
+    {
+        return Err(too_large);
+    }
     let file = std::fs::File::open(path).map_err(io)?;
     let mut bytes = Vec::new();
-    file.take(MAX_FILE_BYTES + 1)
+    file.take(max_bytes + 1)
         .read_to_end(&mut bytes)
         .map_err(io)?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(DataError::TooLarge {
-            path: label,
-            max_bytes: MAX_FILE_BYTES,
-        });
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_large);
     }
     Ok(bytes)
 }

@@ -16,6 +16,7 @@ use std::path::Path;
 use thiserror::Error;
 
 use super::error::{CellCountError, check_cell_count};
+use super::plausibility::{MAX_DATA_ROWS, MAX_FILE_BYTES, read_at_most};
 
 /// Why a Storage/Motion file was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -102,6 +103,13 @@ pub enum StorageError {
 
     #[error("{path}: line {line}: no data rows after the column labels")]
     NoRows { path: String, line: usize },
+
+    #[error("{path}: {rows} data rows: a trial file may have at most {max}")]
+    TooManyRows {
+        path: String,
+        rows: usize,
+        max: usize,
+    },
 }
 
 /// An OpenSim Storage/Motion file: its header and its columns.
@@ -147,7 +155,7 @@ impl Storage {
 /// Read a Storage/Motion file. See [`parse_storage`] for the rules.
 pub fn read_storage(path: &Path) -> Result<Storage, StorageError> {
     let label = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| StorageError::Io {
+    let bytes = read_at_most(path, MAX_FILE_BYTES).map_err(|e| StorageError::Io {
         path: label.clone(),
         message: e.to_string(),
     })?;
@@ -255,6 +263,14 @@ pub fn parse_storage(text: &str, path: &str) -> Result<Storage, StorageError> {
     let mut notes = Vec::new();
     let data_lines = &lines[label_index + 1..];
     let last = data_lines.iter().rposition(|l| !l.trim().is_empty());
+    let rows = last.map_or(0, |l| l + 1);
+    if rows > MAX_DATA_ROWS {
+        return Err(StorageError::TooManyRows {
+            path: path.to_string(),
+            rows,
+            max: MAX_DATA_ROWS,
+        });
+    }
     for (k, line) in data_lines[..last.map_or(0, |l| l + 1)].iter().enumerate() {
         let line_no = label_no + 1 + k;
         let cells: Vec<&str> = line.split_whitespace().collect();

@@ -30,6 +30,9 @@ pub enum SwingDefect {
     },
     /// Fewer samples than a fit needs.
     TooFewSamples { samples: usize, min: usize },
+    /// The file's or the plates' events contradict the motion (see
+    /// [`super::event_check`]).
+    ContradictsKinematics(super::event_check::EventContradiction),
 }
 
 impl std::fmt::Display for SwingDefect {
@@ -54,6 +57,7 @@ impl std::fmt::Display for SwingDefect {
                     "only {samples} samples between foot off and foot strike; a fit needs {min}"
                 )
             }
+            Self::ContradictsKinematics(c) => c.fmt(f),
         }
     }
 }

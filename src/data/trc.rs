@@ -15,6 +15,7 @@ use super::c3d::MarkerOptions;
 use super::markers::{
     LegSegments, MarkerError, MarkerTrajectories, SubjectSegments, kinematics_from_centres,
 };
+use super::plausibility::{MAX_DATA_ROWS, MAX_FILE_BYTES, read_at_most};
 use super::trial::{AngleSource, Trial, TrialFormat};
 
 /// Why a `.trc` file was refused.
@@ -62,6 +63,13 @@ pub enum TrcError {
     #[error("{path}: only {rows} frames; a trial needs at least 2")]
     TooFewFrames { path: String, rows: usize },
 
+    #[error("{path}: {rows} frames: a trial file may have at most {max}")]
+    TooManyFrames {
+        path: String,
+        rows: usize,
+        max: usize,
+    },
+
     #[error("{path}: {source}")]
     Markers { path: String, source: MarkerError },
 
@@ -87,9 +95,13 @@ pub struct TrcMarkers {
 /// Read a `.trc` file's markers.
 pub fn read_trc_markers(path: &Path) -> Result<TrcMarkers, TrcError> {
     let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| TrcError::Io {
+    let bytes = read_at_most(path, MAX_FILE_BYTES).map_err(|e| TrcError::Io {
         path: label.clone(),
         message: e.to_string(),
+    })?;
+    let text = String::from_utf8(bytes).map_err(|_| TrcError::Io {
+        path: label.clone(),
+        message: "the content is not UTF-8 text (a .trc file is tab-separated text)".into(),
     })?;
     parse_trc(&text, &label)
 }
@@ -120,6 +132,7 @@ pub fn trial_from_trc(
     let segments = centres
         .each_ref()
         .map(|c| LegSegments::from_centres(c, plane.up));
+    super::markers::check_segment_lengths(&centres, &segments).map_err(with_path)?;
     Ok(Trial {
         path: path.into(),
         format: TrialFormat::Trc,
@@ -214,6 +227,14 @@ pub fn parse_trc(text: &str, path_label: &str) -> Result<TrcMarkers, TrcError> {
         positions_m: vec![Vec::new(); count],
         present: vec![Vec::new(); count],
     };
+    let rows = lines.len().saturating_sub(5);
+    if rows > MAX_DATA_ROWS {
+        return Err(TrcError::TooManyFrames {
+            path: path(),
+            rows,
+            max: MAX_DATA_ROWS,
+        });
+    }
     let mut time_s: Vec<f64> = Vec::new();
     for (i, row) in lines.iter().enumerate().skip(5) {
         let line = i + 1;

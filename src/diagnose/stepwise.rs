@@ -344,7 +344,8 @@ fn screen(
     let mut quick: Vec<(f64, Arc<dyn Effect>)> = remaining
         .par_iter()
         .map(|e| {
-            let q = super::with_effect(p, &r.fitted, e.clone());
+            // Charged against the diagnosis's deadline like every fit of the path.
+            let q = super::with_effect(p, &r.fitted, e.clone()).metered();
             let lm = levenberg_marquardt(&q, &q.start(), SCREEN_ITERATIONS);
             let rss = q
                 .residuals(&lm.x)

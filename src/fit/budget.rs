@@ -72,13 +72,17 @@ pub struct BudgetExhausted {
     pub max_seconds: f64,
 }
 
-/// The running count against a budget; clones share the count.
+/// The running count against a budget; clones share the count. A paused meter (a
+/// report's few evaluations after the optimum is found) charges nothing and is never
+/// exhausted, but keeps its deadline for the fits that follow from it (the candidates
+/// and steps of a diagnosis, the effects of `fit --add`, the swings of a trial).
 #[derive(Debug, Clone)]
 pub(crate) struct Meter {
     budget: Budget,
     started: Instant,
     deadline: Instant,
     evaluations: Arc<AtomicUsize>,
+    charging: bool,
 }
 
 impl Meter {
@@ -89,6 +93,7 @@ impl Meter {
             started,
             deadline: started + Duration::from_secs_f64(budget.max_seconds),
             evaluations: Arc::default(),
+            charging: true,
         }
     }
 
@@ -96,12 +101,29 @@ impl Meter {
     pub fn next_fit(&self) -> Self {
         Self {
             evaluations: Arc::default(),
+            charging: true,
             ..self.clone()
         }
     }
 
+    /// The same deadline and count, charging nothing until the next fit.
+    pub fn paused(&self) -> Self {
+        Self {
+            charging: false,
+            ..self.clone()
+        }
+    }
+
+    /// The instant a simulation run for this fit must stop at (None: paused).
+    pub fn deadline(&self) -> Option<Instant> {
+        self.charging.then_some(self.deadline)
+    }
+
     /// Count one evaluation; an error once the budget is spent.
     pub fn charge(&self) -> Result<(), BudgetExhausted> {
+        if !self.charging {
+            return Ok(());
+        }
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         match self.exhausted() {
             Some(e) => Err(e),
@@ -111,6 +133,9 @@ impl Meter {
 
     /// What was spent, if that is more than the budget.
     pub fn exhausted(&self) -> Option<BudgetExhausted> {
+        if !self.charging {
+            return None;
+        }
         let evaluations = self.evaluations.load(Ordering::Relaxed);
         let now = Instant::now();
         (evaluations > self.budget.max_evaluations || now >= self.deadline).then(|| {

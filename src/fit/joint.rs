@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use thiserror::Error;
 
-use super::budget::BudgetExhausted;
+use super::budget::{BudgetExhausted, Meter};
 use super::optimize::LeastSquares;
 use super::problem::{FreeParam, INITIAL_STATE_NAMES, Problem};
 use super::stats::uncertainty;
@@ -256,9 +256,28 @@ fn estimate(f: &FreeParam, value: f64, stderr: Option<f64>) -> Estimate {
     }
 }
 
-/// Fit the joint problem by `method` and report it.
+impl JointProblem {
+    /// The same problem with every swing counting against one deadline (the first
+    /// swing's budget: the request's), each swing its own count of evaluations.
+    fn metered(&self) -> Self {
+        let meter = Meter::start(self.swings[0].budget);
+        Self {
+            swings: self.swings.iter().map(|p| p.within(&meter)).collect(),
+            shared: self.shared,
+            free: self.free.clone(),
+            offsets: self.offsets.clone(),
+            cache: Mutex::new(vec![None; self.swings.len()]),
+        }
+    }
+}
+
+/// Fit the joint problem by `method` within its budget and report it.
 pub fn fit_joint(problem: &JointProblem, method: Method) -> Result<JointReport, FitError> {
-    let out = optimise(problem, problem.start(), method);
+    let metered = problem.metered();
+    let out = optimise(&metered, problem.start(), method);
+    if let Some(e) = LeastSquares::exhausted(&metered) {
+        return Err(e.into());
+    }
     let x = out.x.clone();
     let blocks = problem
         .swings

@@ -15,6 +15,7 @@ mod stats;
 pub mod synthetic;
 pub mod table3;
 
+pub(crate) use budget::Meter;
 pub use budget::{
     Budget, BudgetExhausted, BudgetOutOfRange, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_SECONDS,
     MAX_SECONDS_LIMIT,

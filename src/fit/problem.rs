@@ -2,7 +2,7 @@
 
 use super::budget::{Budget, BudgetExhausted, Meter};
 use super::error::ProblemError;
-use crate::cycle::{EventKind, Gait, SimOptions, Simulation};
+use crate::cycle::{EventKind, Gait, SimError, SimOptions, Simulation};
 use crate::data::{Measurement, PlausibilityWarning};
 use crate::effects::{ActiveEffect, Effect, EffectParam, EffectTorques, Observation};
 use crate::model::Model;
@@ -326,6 +326,7 @@ impl Problem {
         let mut opts = options;
         opts.ignore_heel_strike = true;
         let mut sim = Simulation::from_model(trial.model(), trial.gait, opts)?;
+        sim.set_deadline(self.meter.as_ref().and_then(Meter::deadline));
         let torques = EffectTorques {
             effects: &trial.effects,
         };
@@ -334,7 +335,8 @@ impl Problem {
         let t0 = self.data.time_s[0];
         let mut out: Curves = [Vec::new(), Vec::new(), Vec::new()];
         for &t in &self.data.time_s {
-            sim.advance_to_with(t - t0 + obs.time_shift_s, extra)?;
+            sim.advance_to_with(t - t0 + obs.time_shift_s, extra)
+                .map_err(|e| self.budget_or(e))?;
             // The state's angles, not a snapshot's: a snapshot also computes the
             // energies and the points of the walker (a tenth of a diagnosis).
             let q = sim.state();
@@ -410,10 +412,29 @@ impl Problem {
         }
     }
 
+    /// The problem charging nothing (a report's evaluations once the optimum is found),
+    /// its deadline kept for the fits that start from it.
     pub(crate) fn unmetered(&self) -> Problem {
         Problem {
-            meter: None,
+            meter: self.meter.as_ref().map(Meter::paused),
             ..self.clone()
+        }
+    }
+
+    /// The problem counting against `meter`'s deadline (one budget for many problems:
+    /// the swings of a trial, of a joint fit).
+    pub(crate) fn within(&self, meter: &Meter) -> Problem {
+        Problem {
+            meter: Some(meter.next_fit()),
+            ..self.clone()
+        }
+    }
+
+    /// A simulation stopped by the deadline as the budget it ran out of.
+    fn budget_or(&self, e: SimError) -> ProblemError {
+        match (&e, self.meter.as_ref().and_then(Meter::exhausted)) {
+            (SimError::DeadlinePassed { .. }, Some(spent)) => ProblemError::Budget(spent),
+            _ => e.into(),
         }
     }
 

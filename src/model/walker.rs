@@ -111,11 +111,37 @@ pub struct Layout {
     pub errata: Errata,
 }
 
+/// The most bodies a leg may be given as data, and the most added point masses of a
+/// layout: far more than any walker needs (Dempster's thigh and shank, a few weights),
+/// few enough that one simulation stays a matter of milliseconds and a fit's budget
+/// holds.
+pub const MAX_LEG_BODIES: usize = 64;
+/// The heaviest single body, hip mass or added mass (kg): the ceiling of the total
+/// mass `M_T`.
+pub const MAX_BODY_MASS_KG: f64 = 1000.0;
+/// The largest rotational inertia of one body about its own centre (kg m²): a
+/// 1000 kg body with a 3 m radius of gyration.
+pub const MAX_BODY_INERTIA_KGM2: f64 = 9000.0;
+
+/// A body's mass within (0 or more, at most [`MAX_BODY_MASS_KG`]).
+fn mass_in_range(mass_kg: f64) -> bool {
+    mass_kg.is_finite() && (0.0..=MAX_BODY_MASS_KG).contains(&mass_kg)
+}
+
 impl Layout {
     pub fn validate(&self) -> Result<(), String> {
+        if self.added.len() > MAX_LEG_BODIES {
+            return Err(format!(
+                "{} added masses: allowed at most {MAX_LEG_BODIES}",
+                self.added.len()
+            ));
+        }
         for (i, a) in self.added.iter().enumerate() {
-            if !(a.mass_kg.is_finite() && a.mass_kg > 0.0) {
-                return Err(format!("added mass {i}: mass {} kg must be > 0", a.mass_kg));
+            if !(a.mass_kg > 0.0 && mass_in_range(a.mass_kg)) {
+                return Err(format!(
+                    "added mass {i}: mass {} kg is out of range: allowed (0, {MAX_BODY_MASS_KG}] kg",
+                    a.mass_kg
+                ));
             }
             if !(a.position_frac.is_finite() && (0.0..=1.0).contains(&a.position_frac)) {
                 return Err(format!(
@@ -166,14 +192,25 @@ pub struct BodyPlan {
 impl BodyPlan {
     pub fn validate(&self) -> Result<(), String> {
         if let Some(m) = self.hip_mass_kg
-            && !(m.is_finite() && m >= 0.0)
+            && !mass_in_range(m)
         {
-            return Err(format!("hip mass {m} kg is out of range: allowed >= 0"));
+            return Err(format!(
+                "hip mass {m} kg is out of range: allowed [0, {MAX_BODY_MASS_KG}] kg"
+            ));
         }
         if let Some(legs) = &self.legs {
+            if legs.len() > MAX_LEG_BODIES {
+                return Err(format!(
+                    "{} bodies per leg: allowed at most {MAX_LEG_BODIES}",
+                    legs.len()
+                ));
+            }
             for (i, b) in legs.iter().enumerate() {
-                if !(b.mass_kg.is_finite() && b.mass_kg >= 0.0) {
-                    return Err(format!("leg body {i}: mass {} kg must be >= 0", b.mass_kg));
+                if !mass_in_range(b.mass_kg) {
+                    return Err(format!(
+                        "leg body {i}: mass {} kg is out of range: allowed [0, {MAX_BODY_MASS_KG}] kg",
+                        b.mass_kg
+                    ));
                 }
                 if !(b.position_frac.is_finite() && (0.0..=1.0).contains(&b.position_frac)) {
                     return Err(format!(
@@ -181,9 +218,11 @@ impl BodyPlan {
                         b.position_frac
                     ));
                 }
-                if !(b.inertia_kgm2.is_finite() && b.inertia_kgm2 >= 0.0) {
+                if !(b.inertia_kgm2.is_finite()
+                    && (0.0..=MAX_BODY_INERTIA_KGM2).contains(&b.inertia_kgm2))
+                {
                     return Err(format!(
-                        "leg body {i}: inertia {} kg m2 must be >= 0",
+                        "leg body {i}: inertia {} kg m2 is out of range: allowed [0, {MAX_BODY_INERTIA_KGM2}] kg m2",
                         b.inertia_kgm2
                     ));
                 }

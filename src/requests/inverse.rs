@@ -6,7 +6,10 @@ use super::{RequestError, RequestErrorKind, model_from_toml_text, parse_added_ma
 use crate::config::ModelConfig;
 use crate::data::events::EventSource;
 use crate::data::swings::{complete_swings, swing_measurement};
-use crate::data::{Measurement, TrialOptions, is_trial_path, read_measurement_csv, read_swings};
+use crate::data::{
+    Measurement, PlausibilityWarning, Rules, TrialOptions, is_trial_path, plausibility,
+    read_measurement_csv, read_swings,
+};
 use crate::inverse::reference::{ReferenceAgreement, compare};
 use crate::inverse::screen::trusted_samples;
 use crate::inverse::{InverseError, Kinematics, ModelUnderTest, SwingTorques, swing_torques};
@@ -32,6 +35,9 @@ pub struct InverseDynamicsRequest {
     /// One swing of the trial (its number in `walkcycle swings`); None: every complete
     /// swing of `legs`.
     pub swing: Option<usize>,
+    /// Take swings that break the plausibility rules (as `fit` does), with a warning
+    /// in every result; otherwise such a swing is refused.
+    pub accept_implausible: bool,
 }
 
 /// The keys `wc_inverse_dynamics_json`'s options may hold.
@@ -43,6 +49,7 @@ const KEYS: &[&str] = &[
     "swing",
     "grf",
     "events",
+    "accept_implausible",
 ];
 
 impl InverseDynamicsRequest {
@@ -55,6 +62,7 @@ impl InverseDynamicsRequest {
             added_mass: Vec::new(),
             trial: TrialOptions::default(),
             swing: None,
+            accept_implausible: false,
         }
     }
 
@@ -119,6 +127,11 @@ impl InverseDynamicsRequest {
                     as usize,
             );
         }
+        if let Some(a) = obj.get("accept_implausible") {
+            r.accept_implausible = a
+                .as_bool()
+                .ok_or("options JSON: accept_implausible must be true or false")?;
+        }
         r.trial.grf = text("grf")?.map(PathBuf::from);
         r.trial.events = text("events")?
             .map(EventSource::parse)
@@ -165,6 +178,16 @@ pub struct InverseSwing {
     /// The samples the filter's end effects leave alone.
     pub trusted: Vec<bool>,
     pub reference: Option<ReferenceAgreement>,
+    /// What the plausibility rules found in its data and let through
+    /// (`accept_implausible`).
+    pub warnings: Vec<PlausibilityWarning>,
+}
+
+/// A swing of a trial that the plausibility rules refused: the others still run.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RefusedSwing {
+    pub number: usize,
+    pub reason: String,
 }
 
 fn inverse_error(e: InverseError) -> RequestError {
@@ -174,7 +197,8 @@ fn inverse_error(e: InverseError) -> RequestError {
     }
 }
 
-/// One measured swing's inverse dynamics.
+/// One measured swing's inverse dynamics: a result whose every torque is finite, or
+/// an error.
 fn one_swing(
     m: &Measurement,
     model: &ModelUnderTest,
@@ -183,7 +207,50 @@ fn one_swing(
 ) -> Result<(SwingTorques, Vec<bool>), RequestError> {
     let kin = Kinematics::of(m, cutoff_hz).map_err(inverse_error)?;
     let torques = swing_torques(&kin, model, leg).map_err(inverse_error)?;
+    if let Some(t) = first_non_finite(&torques) {
+        return Err(RequestError::new(
+            RequestErrorKind::NotFinite,
+            format!(
+                "{}: the torques are not finite (at t = {t} s): the model or the data are \
+                 outside what can be computed; no result",
+                m.path
+            ),
+        ));
+    }
     Ok((torques, trusted_samples(&kin)))
+}
+
+/// The time of the first sample with a non-finite torque or part of one.
+fn first_non_finite(s: &SwingTorques) -> Option<f64> {
+    let series = [
+        &s.torque_nm,
+        &s.inertia_nm,
+        &s.velocity_nm,
+        &s.gravity_nm,
+        &s.viscosity_nm,
+        &s.effects_nm,
+        &s.remainder_nm,
+    ];
+    (0..s.time_s.len())
+        .find(|&k| {
+            !s.knee_lock_nm.get(k).is_none_or(|v| v.is_finite())
+                || series
+                    .iter()
+                    .any(|j| (0..3).any(|c| !j.joint(c).get(k).is_none_or(|v| v.is_finite())))
+        })
+        .map(|k| s.time_s[k])
+}
+
+/// The plausibility rules `fit` applies, for one swing's data: its warnings, or why it
+/// is refused.
+fn plausible(
+    m: &Measurement,
+    req: &InverseDynamicsRequest,
+) -> Result<Vec<PlausibilityWarning>, RequestError> {
+    let rules = Rules {
+        accept_implausible: req.accept_implausible,
+    };
+    plausibility::check(m, &rules).map_err(|e| RequestError::new(RequestErrorKind::Implausible, e))
 }
 
 /// Run an inverse-dynamics request: the document `walkcycle inverse-dynamics --json`
@@ -202,10 +269,11 @@ pub fn run_inverse_dynamics(
     }
     let effects = req.model.active_effects(|p| p.off);
     let model = ModelUnderTest::new(&under, &effects).map_err(inverse_error)?;
-    let (source, swings) = if is_trial_path(&req.data) {
+    let (source, swings, refused) = if is_trial_path(&req.data) {
         trial_swings(req, &model)?
     } else {
         let m = read_measurement_csv(&req.data).map_err(|e| RequestError::data(e))?;
+        let warnings = plausible(&m, req)?;
         let leg = if req.legs == [Leg::Left] {
             Leg::Left
         } else {
@@ -218,8 +286,9 @@ pub fn run_inverse_dynamics(
             torques,
             trusted,
             reference: None,
+            warnings,
         };
-        (source, vec![swing])
+        (source, vec![swing], Vec::new())
     };
     let docs: Vec<Value> = swings
         .iter()
@@ -229,16 +298,20 @@ pub fn run_inverse_dynamics(
             if let Some(r) = &s.reference {
                 v["plugin_gait"] = json!(r);
             }
+            v["warnings"] = json!(s.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>());
             v
         })
         .collect();
-    let doc = json!({
+    let mut doc = json!({
         "schema": "walkcycle.inverse_dynamics/1",
         "data": source,
         "cutoff_hz": req.cutoff_hz,
         "units": "N m; positive flexes the joint (hip: sigma - theta, knee: sigma - phi; ankle: theta, counter-clockwise)",
         "swings": docs,
     });
+    if !refused.is_empty() {
+        doc["refused_swings"] = json!(refused);
+    }
     Ok((doc, swings))
 }
 
@@ -247,7 +320,7 @@ pub fn run_inverse_dynamics(
 fn trial_swings(
     req: &InverseDynamicsRequest,
     model: &ModelUnderTest,
-) -> Result<(Value, Vec<InverseSwing>), RequestError> {
+) -> Result<(Value, Vec<InverseSwing>, Vec<RefusedSwing>), RequestError> {
     let cut = read_swings(&req.data, &req.trial).map_err(|e| RequestError::data(e))?;
     let chosen: Vec<&crate::data::swings::Swing> = match req.swing {
         None => complete_swings(&cut.trial, &cut.swings, &req.legs, cut.events.source)
@@ -270,8 +343,20 @@ fn trial_swings(
         .transpose()
         .map_err(|e| RequestError::option("cutoff_hz", e))?;
     let mut out = Vec::new();
+    let mut refused = Vec::new();
     for s in chosen {
         let m = swing_measurement(&cut.trial, s).map_err(|e| RequestError::data(e))?;
+        // A swing the rules refuse is reported and the others still run.
+        let warnings = match plausible(&m, req) {
+            Ok(w) => w,
+            Err(e) => {
+                refused.push(RefusedSwing {
+                    number: s.number,
+                    reason: e.message,
+                });
+                continue;
+            }
+        };
         let (torques, trusted) = one_swing(&m, model, req.cutoff_hz, s.leg)?;
         let reference = cut.trial.reference_moments.as_ref().map(|r| {
             compare(
@@ -288,7 +373,14 @@ fn trial_swings(
             torques,
             trusted,
             reference,
+            warnings,
         });
+    }
+    if out.is_empty() && !refused.is_empty() {
+        return Err(RequestError::new(
+            RequestErrorKind::Implausible,
+            every_swing_refused(&refused),
+        ));
     }
     let t = &cut.trial;
     let source = json!({
@@ -300,5 +392,17 @@ fn trial_swings(
         "events_from": cut.events.source,
         "subject": t.subject,
     });
-    Ok((source, out))
+    Ok((source, out, refused))
+}
+
+/// Every swing refused: nothing to show, each swing's reason.
+fn every_swing_refused(refused: &[RefusedSwing]) -> String {
+    let reasons: Vec<String> = refused
+        .iter()
+        .map(|r| format!("swing {}: {}", r.number, r.reason))
+        .collect();
+    format!(
+        "every swing of the trial was refused, nothing to compute:\n{}",
+        reasons.join("\n")
+    )
 }

@@ -29,6 +29,13 @@ const TRANSIENT_DECAY: f64 = 1e-6;
 
 /// Largest departure of one sample interval from the mean interval (fraction).
 pub const SPACING_TOLERANCE: f64 = 0.01;
+/// Time stamps written to the millisecond (OpenSim's `.trc` at 60 Hz: 0.017, 0.033,
+/// 0.050 s) make intervals that depart from the mean by up to this much (s); such
+/// departures are allowed up to [`STAMP_ROUNDING_FRACTION`] of the mean interval, so
+/// that a dropped sample is still caught.
+pub const STAMP_ROUNDING_S: f64 = 1e-3;
+/// See [`STAMP_ROUNDING_S`] (fraction of the mean interval).
+pub const STAMP_ROUNDING_FRACTION: f64 = 0.25;
 
 /// Why a signal could not be filtered or differentiated.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -37,8 +44,11 @@ pub enum SignalError {
     TooShort(usize),
     #[error(
         "samples are not evenly spaced: the interval before sample {index} (t = {time_s} s) \
-         is {interval_s} s, the mean interval is {mean_s} s (allowed ±{}%)",
-        SPACING_TOLERANCE * 100.0
+         is {interval_s} s, the mean interval is {mean_s} s (allowed ±{}%, or ±{} ms of time \
+         stamps rounded to the millisecond up to {}% of the interval)",
+        SPACING_TOLERANCE * 100.0,
+        STAMP_ROUNDING_S * 1e3,
+        STAMP_ROUNDING_FRACTION * 100.0
     )]
     UnevenSampling {
         index: usize,
@@ -64,9 +74,13 @@ pub fn sample_rate_hz(time_s: &[f64]) -> Result<f64, SignalError> {
         return Err(SignalError::TooShort(n));
     }
     let mean = (time_s[n - 1] - time_s[0]) / (n - 1) as f64;
+    // The rounding's own departure, with room for the binary representation of the
+    // stamps (1e-9 s).
+    let rounding = (STAMP_ROUNDING_S + 1e-9).min(STAMP_ROUNDING_FRACTION * mean);
+    let allowed = (SPACING_TOLERANCE * mean).max(rounding);
     for i in 1..n {
         let dt = time_s[i] - time_s[i - 1];
-        if !((dt - mean).abs() <= SPACING_TOLERANCE * mean) {
+        if !((dt - mean).abs() <= allowed) {
             return Err(SignalError::UnevenSampling {
                 index: i,
                 time_s: time_s[i],
