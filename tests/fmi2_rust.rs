@@ -1685,6 +1685,17 @@ fn a_walker_built_as_data_walks_the_same_through_the_rust_api_the_c_abi_and_the_
     unsafe { wc_model_free(m) };
 }
 
+/// A model file of a comment 1 MiB long (the cap on model files).
+static HUGE_MODEL_FILE: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| format!("# {}\n", "x".repeat(1 << 20)));
+/// One body more than a leg may have.
+static MANY_BODIES: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    format!(
+        "[layout]\nbodies = [{}]\n",
+        vec!["{ segment = \"shank\", position_frac = 1.0, mass_kg = 0.01 }"; 65].join(", ")
+    )
+});
+
 fn bad_model_file(name: &str, text: &str) -> String {
     let dir = std::env::temp_dir().join(format!("walkcycle-fmi2-model-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -1717,6 +1728,33 @@ fn a_bad_model_file_is_refused_naming_the_file_and_what_is_wrong() {
             "effects.toml",
             Some("[params]\nknee_viscosity.b3_extra = 0.5\n"),
             vec!["effects.toml", "knee_viscosity", "cannot be run here"],
+        ),
+        // Beyond the documented ceilings: the size of the file (read no further), the
+        // number of bodies, a body's mass and inertia.
+        (
+            "huge.toml",
+            Some(HUGE_MODEL_FILE.as_str()),
+            vec!["huge.toml", "more than 1048576 bytes"],
+        ),
+        (
+            "bodies.toml",
+            Some(MANY_BODIES.as_str()),
+            vec!["bodies.toml", "65 bodies", "at most 64"],
+        ),
+        (
+            "hip.toml",
+            Some("[layout]\nhip_mass_kg = 1e300\n"),
+            vec!["hip.toml", "hip mass 1e300 kg is out of range", "1000"],
+        ),
+        (
+            "inertia.toml",
+            Some(
+                "[layout]\nbodies = [{ segment = \"shank\", position_frac = 1.0, mass_kg = 1.0, inertia_kgm2 = 1e12 }]\n",
+            ),
+            vec![
+                "inertia.toml",
+                "inertia 1000000000000 kg m2 is out of range",
+            ],
         ),
     ];
     for (name, text, needles) in cases {

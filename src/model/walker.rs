@@ -13,7 +13,7 @@
 
 use super::chain::{Body, Chain, ChainPoint, CoordKind, Joint};
 use super::errata::Errata;
-use super::params::{Derived, Params};
+use super::params::{Derived, Params, Short};
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -140,7 +140,7 @@ impl Layout {
             if !(a.mass_kg > 0.0 && mass_in_range(a.mass_kg)) {
                 return Err(format!(
                     "added mass {i}: mass {} kg is out of range: allowed (0, {MAX_BODY_MASS_KG}] kg",
-                    a.mass_kg
+                    Short(a.mass_kg)
                 ));
             }
             if !(a.position_frac.is_finite() && (0.0..=1.0).contains(&a.position_frac)) {
@@ -195,7 +195,8 @@ impl BodyPlan {
             && !mass_in_range(m)
         {
             return Err(format!(
-                "hip mass {m} kg is out of range: allowed [0, {MAX_BODY_MASS_KG}] kg"
+                "hip mass {} kg is out of range: allowed [0, {MAX_BODY_MASS_KG}] kg",
+                Short(m)
             ));
         }
         if let Some(legs) = &self.legs {
@@ -209,7 +210,7 @@ impl BodyPlan {
                 if !mass_in_range(b.mass_kg) {
                     return Err(format!(
                         "leg body {i}: mass {} kg is out of range: allowed [0, {MAX_BODY_MASS_KG}] kg",
-                        b.mass_kg
+                        Short(b.mass_kg)
                     ));
                 }
                 if !(b.position_frac.is_finite() && (0.0..=1.0).contains(&b.position_frac)) {
@@ -223,7 +224,7 @@ impl BodyPlan {
                 {
                     return Err(format!(
                         "leg body {i}: inertia {} kg m2 is out of range: allowed [0, {MAX_BODY_INERTIA_KGM2}] kg m2",
-                        b.inertia_kgm2
+                        Short(b.inertia_kgm2)
                     ));
                 }
             }
