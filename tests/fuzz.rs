@@ -417,3 +417,293 @@ fn a_fresh_walk_serializes_and_restores_within_its_ranges() {
     .unwrap();
     assert!(Simulation::from_bytes(&s.to_bytes()).is_ok());
 }
+
+/// How many times the default number of mutants the campaigns below run:
+/// `WALKCYCLE_FUZZ_SCALE=20 cargo test --release --test fuzz` for a long campaign by
+/// hand; the default keeps the test run short.
+fn scale() -> usize {
+    std::env::var("WALKCYCLE_FUZZ_SCALE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .filter(|&n: &usize| n >= 1)
+        .unwrap_or(1)
+}
+
+/// Every number in a JSON document is finite (serde_json writes a non-finite one as
+/// null, so a null where a number belongs counts too).
+fn all_finite(v: &Value) -> bool {
+    match v {
+        Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
+        Value::Array(a) => a.iter().all(all_finite),
+        Value::Object(o) => o
+            .iter()
+            .all(|(k, x)| all_finite(x) || (x.is_null() && !k.ends_with("_nm"))),
+        _ => true,
+    }
+}
+
+fn c_inverse(path: &Path) -> (i32, Option<String>) {
+    use std::ffi::{CStr, CString};
+    use walkcycle::capi::{wc_inverse_dynamics_json, wc_string_free};
+    let p = CString::new(path.to_str().unwrap()).unwrap();
+    let mut out = std::ptr::null_mut();
+    let rc = unsafe { wc_inverse_dynamics_json(p.as_ptr(), std::ptr::null(), &mut out) };
+    if out.is_null() {
+        return (rc, None);
+    }
+    let text = unsafe { CStr::from_ptr(out) }
+        .to_string_lossy()
+        .into_owned();
+    unsafe { wc_string_free(out) };
+    (rc, Some(text))
+}
+
+/// Mutated trials (OpenSim IK `.mot` with its force plates, the Vicon C3D) through
+/// inverse dynamics (the request layer, the C ABI, now and then the CLI) and joint
+/// fits: each ends in an error or in a result whose every number is finite, the three
+/// boundaries agree on which, nothing panics, and a joint fit ends within its budget.
+#[test]
+fn mutated_trials_end_in_an_error_or_finite_torques_and_joint_fits() {
+    use walkcycle::capi::{WC_ERR_INTERNAL, WC_OK};
+    use walkcycle::config::ModelConfig;
+    use walkcycle::fit::joint::{JointProblem, fit_joint};
+    use walkcycle::requests::{FitRequest, InverseDynamicsRequest, run_inverse_dynamics};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("walkcycle-fuzz-id-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let grf = root.join("data/opensim/subject01/subject01_walk_grf.mot");
+    let sources: [(&str, usize); 2] = [
+        ("data/opensim/subject01/subject01_walk_IK.mot", 24),
+        ("data/c3d/Vicon_analysis.c3d", 6),
+    ];
+    let (mut runs, mut results, mut joint_fits) = (0, 0, 0);
+    for (k, (source, mutations)) in sources.into_iter().enumerate() {
+        let original = std::fs::read(root.join(source)).unwrap();
+        let extension = Path::new(source).extension().unwrap().to_str().unwrap();
+        let mut rng = Rng(0x1d_f022 + k as u64);
+        for i in 0..mutations * scale() {
+            let bytes = if extension == "c3d" {
+                mutate_bytes(&mut rng, &original)
+            } else {
+                mutate(&mut rng, &String::from_utf8_lossy(&original))
+            };
+            let path = dir.join(format!("mutant{i}.{extension}"));
+            std::fs::write(&path, &bytes).unwrap();
+            let mut req = InverseDynamicsRequest::new(ModelConfig::default(), path.clone());
+            if extension == "mot" {
+                req.trial.grf = Some(grf.clone());
+            }
+            let started = Instant::now();
+            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                run_inverse_dynamics(&req)
+            }));
+            let Ok(outcome) = outcome else {
+                panic!("{source}, mutation {i}: inverse dynamics panicked");
+            };
+            assert!(
+                started.elapsed() < Duration::from_secs(3),
+                "{source}, mutation {i}: {:?}",
+                started.elapsed()
+            );
+            runs += 1;
+            let ok = match &outcome {
+                Ok((doc, _)) => {
+                    assert!(all_finite(doc), "{source}, mutation {i}: {doc}");
+                    results += 1;
+                    true
+                }
+                Err(e) => {
+                    assert!(!e.message.is_empty());
+                    false
+                }
+            };
+            // The C ABI (the trial's force plates are found beside it only in Rust:
+            // compare the C3D, which carries its own events).
+            if extension == "c3d" {
+                let (rc, json) = c_inverse(&path);
+                assert_ne!(
+                    rc, WC_ERR_INTERNAL,
+                    "{source}, mutation {i}: a caught panic"
+                );
+                assert_eq!(rc == WC_OK, ok, "{source}, mutation {i}: rc {rc}");
+                if let Some(j) = json {
+                    assert!(all_finite(&serde_json::from_str(&j).unwrap()));
+                }
+            }
+            // The CLI now and then: exit code 0 exactly when there is a result.
+            if i % 8 == 0 {
+                let mut args = vec!["inverse-dynamics", "--data", path.to_str().unwrap()];
+                let g = grf.to_str().unwrap();
+                if extension == "mot" {
+                    args.extend(["--grf", g]);
+                }
+                let out = std::process::Command::new(env!("CARGO_BIN_EXE_walkcycle"))
+                    .args(&args)
+                    .output()
+                    .unwrap();
+                let code = out.status.code();
+                assert_eq!(code, Some(if ok { 0 } else { 2 }), "{source}, mutation {i}");
+                let text = String::from_utf8_lossy(&out.stdout);
+                assert!(!text.contains("inf N m") && !text.contains("NaN"), "{text}");
+            }
+            // A joint fit of the mutant's swings, now and then.
+            if extension == "mot" && i % 4 == 0 {
+                let mut template = FitRequest::new(ModelConfig::default(), path.clone());
+                template.trial.grf = Some(grf.clone());
+                template.free = vec!["M3_frac".into()];
+                template.budget = Budget::with_seconds(0.3).unwrap();
+                let Ok(cut) = read_swings(&path, &template.trial) else {
+                    continue;
+                };
+                let problems: Vec<_> = cut
+                    .swings
+                    .iter()
+                    .filter(|s| s.complete())
+                    .filter_map(|s| {
+                        let mut r = template.clone();
+                        r.swing = Some(s.number);
+                        r.problem().ok()
+                    })
+                    .collect();
+                let Ok(joint) = JointProblem::new(problems, &template.free) else {
+                    continue;
+                };
+                let started = Instant::now();
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    fit_joint(&joint, Method::LevenbergMarquardt)
+                }));
+                let took = started.elapsed();
+                let Ok(r) = r else {
+                    panic!("{source}, mutation {i}: the joint fit panicked");
+                };
+                assert!(
+                    took < Duration::from_secs_f64(1.5 * 0.3 + 0.2 + 1.0),
+                    "{source}, mutation {i}: the joint fit took {took:?}"
+                );
+                joint_fits += 1;
+                if let Ok(r) = r {
+                    assert!(r.rms_deg.is_finite() && r.bic.is_finite());
+                }
+            }
+        }
+    }
+    eprintln!("{runs} mutated trials, {results} with torques, {joint_fits} joint fits");
+    assert!(
+        results > 0 && results < runs,
+        "both outcomes: {results} of {runs}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A logger that drops every message, declared with the five fixed arguments of the
+/// FMU's calls (see tests/fmi2_rust.rs on calling it as the variadic callback).
+unsafe extern "C" fn quiet_logger(
+    _: *mut std::ffi::c_void,
+    _: *const std::ffi::c_char,
+    _: i32,
+    _: *const std::ffi::c_char,
+    _: *const std::ffi::c_char,
+) {
+}
+
+/// Mutated model files at the three boundaries: the Rust API (`ModelConfig::read`, a
+/// walk), the C ABI (`wc_model_load_model_file`, a step) and the FMU's `model_file`
+/// (`fmi2SetString`, initialisation, a step). Each mutant is refused with a message or
+/// walks to a finite state; the Rust API and the C ABI agree on which; nothing panics.
+#[test]
+fn mutated_model_files_are_refused_or_walk_at_every_boundary() {
+    use std::ffi::CString;
+    use walkcycle::capi::*;
+    use walkcycle::config::ModelConfig;
+    use walkcycle::fmi2::instance::{Instance, Logger};
+    use walkcycle::fmi2::types::*;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("walkcycle-fuzz-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let seeds = [
+        std::fs::read_to_string(root.join("tests/data/models/segmented-walker.toml")).unwrap(),
+        "[params]\nM_T = 70.0\nb3 = 0.05\n[layout]\nhip_mass_kg = 10.0\nbodies = [\n\
+         { segment = \"thigh\", position_frac = 0.4, mass_kg = 7.0, inertia_kgm2 = 0.1 },\n\
+         { segment = \"shank\", position_frac = 0.4, mass_kg = 3.0, inertia_kgm2 = 0.04 },\n]\n\
+         [options]\nrtol = 1e-8\nmax_swing_s = 3\n"
+            .to_string(),
+    ];
+    type Variadic = unsafe extern "C" fn(
+        fmi2ComponentEnvironment,
+        fmi2String,
+        fmi2Status,
+        fmi2String,
+        fmi2String,
+        ...
+    );
+    type Five = unsafe extern "C" fn(
+        *mut std::ffi::c_void,
+        *const std::ffi::c_char,
+        i32,
+        *const std::ffi::c_char,
+        *const std::ffi::c_char,
+    );
+    // SAFETY: the FMU passes these five arguments and one more, which the logger
+    // ignores; see tests/fmi2_rust.rs.
+    let logger = Logger {
+        func: unsafe { std::mem::transmute::<Five, Variadic>(quiet_logger) },
+        env: std::ptr::null_mut(),
+    };
+    let model_file = walkcycle::fmi2::variables::by_name("model_file")
+        .unwrap()
+        .vr;
+    let (mut refused, mut walked) = (0, 0);
+    let mut rng = Rng(0x70_3a11);
+    for i in 0..80 * scale() {
+        let seed = rng.pick(&seeds).clone();
+        let text = String::from_utf8_lossy(&mutate(&mut rng, &seed)).into_owned();
+        let path = dir.join(format!("mutant{i}.toml"));
+        std::fs::write(&path, &text).unwrap();
+        let started = Instant::now();
+        let rust = std::panic::catch_unwind(|| {
+            let cfg = ModelConfig::read(&path)?;
+            let mut sim = Simulation::from_model(cfg.model(), cfg.gait, cfg.options)
+                .map_err(|e| e.to_string())?;
+            sim.advance_to(0.05).map_err(|e| e.to_string())?;
+            let s = sim.snapshot();
+            assert!(s.q_rad.iter().chain(&s.qdot_rad_s).all(|v| v.is_finite()));
+            Ok::<_, Box<dyn std::error::Error>>(())
+        })
+        .unwrap_or_else(|_| panic!("mutant {i}: the Rust API panicked:\n{text}"));
+        let loads = ModelConfig::read(&path).is_ok();
+        let c = CString::new(path.to_str().unwrap()).unwrap();
+        let m = wc_model_new();
+        let rc = unsafe { wc_model_load_model_file(m, c.as_ptr()) };
+        assert_ne!(rc, WC_ERR_INTERNAL, "mutant {i}: a caught panic");
+        assert_eq!(rc == WC_OK, loads, "mutant {i}: rc {rc}:\n{text}");
+        if rc == WC_OK {
+            let step = unsafe { wc_model_advance(m, 0.05) };
+            assert_ne!(step, WC_ERR_INTERNAL, "mutant {i}: a caught panic");
+        }
+        unsafe { wc_model_free(m) };
+        let mut fmu = Instance::new(c"fuzz", logger, false);
+        let set = fmu.set_string(&[model_file], &[path.to_str().unwrap()]);
+        if set == Status::Ok {
+            let _ = fmu.setup_experiment(None, 0.0, None);
+            let _ = fmu.enter_initialization_mode();
+            if fmu.exit_initialization_mode() == Status::Ok {
+                let _ = fmu.do_step(0.0, 0.05);
+            }
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(3),
+            "mutant {i}: {:?}",
+            started.elapsed()
+        );
+        match rust {
+            Ok(()) => walked += 1,
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                refused += 1;
+            }
+        }
+    }
+    eprintln!("{refused} mutated model files refused, {walked} walked");
+    assert!(refused > 10 && walked > 10, "both outcomes");
+    let _ = std::fs::remove_dir_all(&dir);
+}
