@@ -518,7 +518,11 @@ int wc_diagnose_options_json(const char *csv_path, const char *options_json, cha
  *   "swing": 3                     one swing of a trial, numbered as `walkcycle swings`
  *   "grf": "walk_grf.mot"          an OpenSim trial's ground-reaction file
  *   "events": "file" | "force_plates" | "kinematics"   the gait events' source
- * (the CLI's --model, --added-mass, --cutoff-hz, --leg, --swing, --grf, --events).
+ *   "accept_implausible": false    take swings that break the plausibility rules
+ *                                  (each then carries "warnings"); otherwise such a
+ *                                  swing is refused (a trial's: in "refused_swings")
+ * (the CLI's --model, --added-mass, --cutoff-hz, --leg, --swing, --grf, --events,
+ * --accept-implausible).
  *
  * On success returns WC_OK and stores in `*json_out` a NUL-terminated UTF-8 string
  * allocated by the library: release it with wc_string_free. On error `*json_out` is
@@ -526,7 +530,9 @@ int wc_diagnose_options_json(const char *csv_path, const char *options_json, cha
  * (WC_ERR_NULL_POINTER); a file that cannot be read, a cutoff at or above the
  * Nyquist frequency, too few samples (WC_ERR_DATA); a string that is not UTF-8,
  * options that are not a JSON object or hold an unknown key or a wrong type
- * (WC_ERR_INVALID_ARGUMENT). The call takes well under a millisecond per swing.
+ * (WC_ERR_INVALID_ARGUMENT); data that do not look like a human swing, or a trial
+ * whose every swing does not (WC_ERR_IMPLAUSIBLE_DATA); torques that are not finite
+ * (WC_ERR_NOT_FINITE). The call takes well under a millisecond per swing.
  *
  * # Safety
  * `data_path` and `options_json` are NULL or NUL-terminated strings; `json_out` is
