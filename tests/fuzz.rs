@@ -670,7 +670,9 @@ fn mutated_model_files_are_refused_or_walk_at_every_boundary() {
             Ok::<_, Box<dyn std::error::Error>>(())
         })
         .unwrap_or_else(|_| panic!("mutant {i}: the Rust API panicked:\n{text}"));
-        let loads = ModelConfig::read(&path).is_ok();
+        // The C ABI builds the model's walk when it loads the file.
+        let loads = ModelConfig::read(&path)
+            .is_ok_and(|cfg| Simulation::from_model(cfg.model(), cfg.gait, cfg.options).is_ok());
         let c = CString::new(path.to_str().unwrap()).unwrap();
         let m = wc_model_new();
         let rc = unsafe { wc_model_load_model_file(m, c.as_ptr()) };

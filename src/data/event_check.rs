@@ -45,7 +45,7 @@ pub enum EventContradiction {
     /// The event lies further than [`EVENT_TOLERANCE_S`] from the kinematic
     /// detector's nearest event of the leg and kind.
     AwayFromKinematics {
-        kind: GaitEventKind,
+        event: GaitEventKind,
         event_s: f64,
         kinematic_s: f64,
     },
@@ -83,7 +83,7 @@ impl std::fmt::Display for EventContradiction {
                  event?; use --events kinematics to cut by the motion)"
             ),
             Self::AwayFromKinematics {
-                kind,
+                event,
                 event_s,
                 kinematic_s,
             } => write!(
@@ -92,7 +92,7 @@ impl std::fmt::Display for EventContradiction {
                  the leg's nearest {0} in the kinematics ({kinematic_s:.3} s; allowed \
                  {EVENT_TOLERANCE_S} s): a clock offset between the events and the motion? \
                  (use --events kinematics to cut by the motion)",
-                match kind {
+                match event {
                     GaitEventKind::FootOff => "foot off",
                     GaitEventKind::FootStrike => "foot strike",
                 },
@@ -148,7 +148,7 @@ fn contradiction(trial: &Trial, kinematic: &GaitEvents, s: &Swing) -> Option<Eve
             && (event_s - kinematic_s).abs() > EVENT_TOLERANCE_S
         {
             return Some(EventContradiction::AwayFromKinematics {
-                kind,
+                event: kind,
                 event_s,
                 kinematic_s,
             });
