@@ -2,6 +2,7 @@
 //! which effect was found in how many rows, and each fitted value's mean and spread.
 
 use super::BatchTable;
+use crate::fit::to_text_unit;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -88,7 +89,8 @@ pub fn across(t: &BatchTable) -> Across {
     }
 }
 
-/// The summary as text: verdict and effect counts, one line per fitted value.
+/// The summary as text: verdict and effect counts, one line per fitted value (angles
+/// in degrees and deg/s, as all text output; the JSON keeps SI).
 pub fn across_text(a: &Across, what: &str) -> String {
     let count = |m: &BTreeMap<String, usize>| {
         m.iter()
@@ -112,12 +114,67 @@ pub fn across_text(a: &Across, what: &str) -> String {
         "fitted", "rows", "mean", "sd", "min", "max"
     );
     for (k, s) in &a.fitted {
-        let sd = s.sd.map_or("-".to_string(), |v| format!("{v:.4e}"));
+        // Every value scales alike: the unit's factor, read off one.
+        let (scale, unit) = to_text_unit(1.0, &s.unit);
+        let sd =
+            s.sd.map_or("-".to_string(), |v| format!("{:.4e}", v * scale));
         let _ = writeln!(
             o,
-            "{k:<16} {:>5} {:>13.6} {sd:>12} {:>13.6} {:>13.6}  {}",
-            s.rows, s.mean, s.min, s.max, s.unit
+            "{k:<16} {:>5} {:>13.6} {sd:>12} {:>13.6} {:>13.6}  {unit}",
+            s.rows,
+            s.mean * scale,
+            s.min * scale,
+            s.max * scale,
         );
     }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_text_gives_angles_in_degrees_and_the_json_keeps_radians() {
+        let spread = |mean: f64, unit: &str| Spread {
+            rows: 2,
+            mean,
+            sd: Some(0.5 * mean),
+            min: 0.5 * mean,
+            max: 1.5 * mean,
+            unit: unit.into(),
+        };
+        let a = Across {
+            rows: 2,
+            failed: 0,
+            verdicts: BTreeMap::new(),
+            effects: BTreeMap::new(),
+            closest: BTreeMap::new(),
+            fitted: BTreeMap::from([
+                ("offset_phi".to_string(), spread(0.1, "rad")),
+                ("thetadot0".to_string(), spread(-2.0, "rad/s")),
+                ("knee_viscosity".to_string(), spread(0.8, "N m s/rad")),
+            ]),
+        };
+        let text = across_text(&a, "swings");
+        let line = |name: &str| text.lines().find(|l| l.starts_with(name)).unwrap();
+        let offset = line("offset_phi");
+        assert!(offset.ends_with(" deg"), "{offset}");
+        // 0.1 rad = 5.729578 deg; its sd 2.8648 deg.
+        assert!(
+            offset.contains("5.729578") && offset.contains("2.8648e0"),
+            "{offset}"
+        );
+        let rate = line("thetadot0");
+        assert!(
+            rate.ends_with(" deg/s") && rate.contains("-114.591559"),
+            "{rate}"
+        );
+        // Units that are not angles stay as they are.
+        assert!(line("knee_viscosity").ends_with("N m s/rad"));
+        // The JSON stays SI.
+        let json = serde_json::to_value(&a).unwrap();
+        assert_eq!(json["fitted"]["offset_phi"]["unit"], "rad");
+        assert_eq!(json["fitted"]["offset_phi"]["mean"], 0.1);
+    }
 }

@@ -123,7 +123,7 @@ impl Estimate {
 
 /// A value in the unit text output uses: radians as degrees, rad/s as deg/s (JSON
 /// keeps SI and names the unit).
-pub fn to_text_unit(value: f64, unit: &'static str) -> (f64, &'static str) {
+pub fn to_text_unit(value: f64, unit: &str) -> (f64, &str) {
     match unit {
         "rad" => (value.to_degrees(), "deg"),
         "rad/s" => (value.to_degrees(), "deg/s"),
