@@ -101,7 +101,7 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
     if a.json {
         super::print_json(&d)?;
     } else {
-        print!("{}", diagnosis_text(&d));
+        print!("{}", diagnosis_text(&d, &input.data_args()));
         if let Some(dir) = &a.report {
             println!("report: {}", dir.join("index.html").display());
         }
@@ -109,7 +109,9 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
     Ok(0)
 }
 
-pub fn diagnosis_text(d: &Diagnosis) -> String {
+/// The diagnosis as text; `data_args` are the flags that read the same data (for
+/// the suggested `walkcycle fit` command).
+pub fn diagnosis_text(d: &Diagnosis, data_args: &str) -> String {
     let mut o = String::new();
     if let Some(l) = d.thesis_errata.label() {
         let _ = writeln!(o, "physics: {l}");
@@ -172,7 +174,7 @@ pub fn diagnosis_text(d: &Diagnosis) -> String {
     let _ = writeln!(o, "\nfloor: {:.3} deg ({})", d.floor_deg, d.floor_source);
     let _ = writeln!(o, "verdict: {}: {}", d.verdict.status, d.verdict.message);
     if let Some(s) = &d.stepwise {
-        stepwise_text(&mut o, s);
+        stepwise_text(&mut o, s, data_args);
     }
     o
 }
@@ -184,7 +186,7 @@ fn estimate_text(name: &str, e: &crate::fit::Estimate) -> String {
     }
 }
 
-fn stepwise_text(o: &mut String, s: &stepwise::Stepwise) {
+fn stepwise_text(o: &mut String, s: &stepwise::Stepwise, data_args: &str) {
     let _ = writeln!(o, "\nstepwise path (at most {} effects):", s.max_effects);
     let ch = |c: &crate::fit::ByChannel| {
         format!(
@@ -259,12 +261,19 @@ fn stepwise_text(o: &mut String, s: &stepwise::Stepwise) {
         ch(&s.final_rms_deg_by_channel),
         s.stopped_because.name()
     );
-    let _ = writeln!(
-        o,
-        "final model: {} (reproduce: walkcycle fit --add {})",
-        s.final_effects.join(", "),
-        s.final_effects.join(",")
-    );
+    if s.final_effects.is_empty() {
+        let _ = writeln!(
+            o,
+            "final model: the baseline (reproduce: walkcycle fit {data_args})"
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            "final model: {} (reproduce: walkcycle fit {data_args} --add {})",
+            s.final_effects.join(", "),
+            s.final_effects.join(",")
+        );
+    }
     let _ = writeln!(o, "conclusion: {}", s.conclusion);
 }
 

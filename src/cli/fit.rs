@@ -103,6 +103,46 @@ impl FitInput {
         Ok(r)
     }
 
+    /// The flags that say what data were read (`--data FILE`, the trial's flags, the
+    /// model file, preset, parameters and added masses): what a suggested command
+    /// must repeat to act on the same data with the same model.
+    pub fn data_args(&self) -> String {
+        let mut out: Vec<String> = Vec::new();
+        let mut flag = |name: &str, value: &str| {
+            out.push(name.to_string());
+            out.push(shell_word(value));
+        };
+        for d in &self.data {
+            flag("--data", d);
+        }
+        let t = &self.trial;
+        let path = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+        for (name, value) in [
+            ("--grf", path(&t.grf)),
+            ("--events", t.events.clone()),
+            ("--columns", t.columns.clone()),
+            ("--markers", t.markers.clone()),
+            ("--angles", t.angles.clone()),
+            ("--swing", t.swing.clone()),
+            ("--leg", (t.leg != "both").then(|| t.leg.clone())),
+            ("--model", path(&self.model.model)),
+            ("--preset", self.model.preset.clone()),
+        ] {
+            if let Some(v) = value {
+                flag(name, &v);
+            }
+        }
+        for (name, values) in [
+            ("--param", &self.model.params),
+            ("--added-mass", &self.added_mass),
+        ] {
+            for v in values {
+                flag(name, v);
+            }
+        }
+        out.join(" ")
+    }
+
     /// A trial's swings as batch files, when the one input is a trial.
     pub fn trial_swings(
         &self,
@@ -353,4 +393,17 @@ pub fn run_shoot(a: &ShootArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// A word as a POSIX shell reads it: quoted when it holds anything but plain
+/// characters of paths and numbers.
+pub fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=,:@+%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
 }

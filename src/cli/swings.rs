@@ -208,8 +208,14 @@ pub fn swings_text(cut: &CutTrial, legs: &[Leg]) -> String {
     for p in cut.events.plate_feet() {
         let _ = writeln!(o, "  plate {p}");
     }
+    let span = t.time_s[0]..=t.time_s[t.len() - 1];
     for e in &cut.events.events {
-        let _ = writeln!(o, "  {}", event_text(e));
+        let outside = if span.contains(&e.time_s) {
+            ""
+        } else {
+            " (outside the kinematics, not used)"
+        };
+        let _ = writeln!(o, "  {}{outside}", event_text(e));
     }
     let _ = writeln!(
         o,

@@ -151,7 +151,7 @@ impl GaitEvents {
                 for (n, what) in [
                     (l, "left foot"),
                     (r, "right foot"),
-                    (unknown, "unknown foot"),
+                    (unknown, "outside the kinematics, not used"),
                 ] {
                     if n > 0 {
                         parts.push(format!(

@@ -156,7 +156,13 @@ pub fn cut_swings(trial: &Trial, events: &GaitEvents) -> Vec<Swing> {
     let t = &trial.time_s;
     let (t_first, t_last) = (t[0], t[t.len() - 1]);
     for leg in [Leg::Left, Leg::Right] {
-        let own: Vec<_> = events.events.iter().filter(|e| e.leg == leg).collect();
+        // Events outside the kinematics (force plates recorded longer than the
+        // coordinates) delimit no swing of this record.
+        let own: Vec<_> = events
+            .events
+            .iter()
+            .filter(|e| e.leg == leg && (t_first..=t_last).contains(&e.time_s))
+            .collect();
         for (k, e) in own.iter().enumerate() {
             let (off, strike) = match e.kind {
                 GaitEventKind::FootOff => {
@@ -174,15 +180,13 @@ pub fn cut_swings(trial: &Trial, events: &GaitEvents) -> Vec<Swing> {
                 GaitEventKind::FootStrike if k == 0 => (None, Some(e.time_s)),
                 GaitEventKind::FootStrike => continue,
             };
-            let off_in = off.filter(|&x| x >= t_first);
-            let strike_in = strike.filter(|&x| x <= t_last);
-            let first_sample = t.partition_point(|&x| x < off_in.unwrap_or(t_first));
-            let end_sample = t.partition_point(|&x| x <= strike_in.unwrap_or(t_last));
+            let first_sample = t.partition_point(|&x| x < off.unwrap_or(t_first));
+            let end_sample = t.partition_point(|&x| x <= strike.unwrap_or(t_last));
             let mut swing = Swing {
                 number: 0,
                 leg,
-                toe_off_s: off_in,
-                heel_strike_s: strike_in,
+                toe_off_s: off,
+                heel_strike_s: strike,
                 first_sample,
                 end_sample: end_sample.max(first_sample),
                 events_from: events.source,
