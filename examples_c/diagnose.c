@@ -19,6 +19,16 @@
 
 #include "walkcycle.h"
 
+/* Significant digits of the printed numbers: 6 by default; the environment variable
+ * WC_DIGITS asks for more (17 round-trips a double: the tests compare with the Rust
+ * API that way). */
+static int digits(void)
+{
+    const char *s = getenv("WC_DIGITS");
+    int d = s != NULL ? atoi(s) : 0;
+    return d >= 1 && d <= 17 ? d : 6;
+}
+
 #define TOP 3
 
 /* The value after `"key": ` at or after `from`, or NULL. Keys are found as
@@ -142,6 +152,7 @@ static char *read_file(const char *path)
 
 int main(int argc, char **argv)
 {
+    const int D = digits();
     const char *data = argc > 1 ? argv[1] : "data/thesis/trial02.csv";
     char *model_toml = NULL;
     char *json = NULL;
@@ -189,7 +200,7 @@ int main(int argc, char **argv)
     printf("\nmessage: ");
     status |= print_string(value_of(verdict, "message"));
     /* The baseline's first "rms_deg" is its own (later ones are its worst windows'). */
-    printf("\nbaseline_rms_deg: %.17g\n", number_at(value_of(baseline, "rms_deg")));
+    printf("\nbaseline_rms_deg: %.*g\n", D, number_at(value_of(baseline, "rms_deg")));
 
     /* Candidates, best (lowest delta_bic) first: each object starts with "effect". */
     p = candidates;
@@ -200,9 +211,9 @@ int main(int argc, char **argv)
         }
         printf("candidate %d: ", i);
         status |= print_string(effect);
-        printf(" rms_deg=%.17g delta_bic=%.17g explained=%.17g\n",
-               number_at(value_of(effect, "rms_deg")), number_at(value_of(effect, "delta_bic")),
-               number_at(value_of(effect, "explained")));
+        printf(" rms_deg=%.*g delta_bic=%.*g explained=%.*g\n",
+               D, number_at(value_of(effect, "rms_deg")), D, number_at(value_of(effect, "delta_bic")),
+               D, number_at(value_of(effect, "explained")));
         p = effect;
     }
 

@@ -17,6 +17,16 @@
 
 #include "walkcycle.h"
 
+/* Significant digits of the printed numbers: 6 by default; the environment variable
+ * WC_DIGITS asks for more (17 round-trips a double: the tests compare with the Rust
+ * API that way). */
+static int digits(void)
+{
+    const char *s = getenv("WC_DIGITS");
+    int d = s != NULL ? atoi(s) : 0;
+    return d >= 1 && d <= 17 ? d : 6;
+}
+
 #define STEPS 4
 #define DT 0.001
 #define DEG_PER_RAD 57.295779513082320876798154814105
@@ -68,20 +78,20 @@ static int walk_with_damper(double c)
             break;
         }
     }
-    printf("c=%g knee_lock_t=%.17g peak_knee_flexion_deg=%.17g\n", c, knee_lock_t,
-           peak_flexion * DEG_PER_RAD);
+    printf("c=%g knee_lock_t=%.*g peak_knee_flexion_deg=%.*g\n", c, digits(), knee_lock_t,
+           digits(), peak_flexion * DEG_PER_RAD);
     for (i = 0; i < wc_model_step_record_count(model); i++) {
         double dissipated;
         wc_model_get_step_record(model, i, &step);
         dissipated = step.energy_lost - step.input_work;
         sum += dissipated;
         steps++;
-        printf("c=%g step=%d duration=%.17g impacts_viscous_J=%.17g damper_J=%.17g "
-               "dissipated_J=%.17g\n",
-               c, step.index, step.duration, step.energy_lost, 0.0 - step.input_work, dissipated);
+        printf("c=%g step=%d duration=%.*g impacts_viscous_J=%.*g damper_J=%.*g "
+               "dissipated_J=%.*g\n",
+               c, step.index, digits(), step.duration, digits(), step.energy_lost, digits(), 0.0 - step.input_work, digits(), dissipated);
     }
     if (steps > 0) {
-        printf("c=%g mean_dissipated_per_step_J=%.17g\n", c, sum / steps);
+        printf("c=%g mean_dissipated_per_step_J=%.*g\n", c, digits(), sum / steps);
     }
     wc_model_free(model);
     return 0;

@@ -8,8 +8,19 @@
  *      -L../target/release -lwalkcycle -Wl,-rpath,../target/release -o simulate_walk
  */
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "walkcycle.h"
+
+/* Significant digits of the printed numbers: 6 by default; the environment variable
+ * WC_DIGITS asks for more (17 round-trips a double: the tests compare with the Rust
+ * API that way). */
+static int digits(void)
+{
+    const char *s = getenv("WC_DIGITS");
+    int d = s != NULL ? atoi(s) : 0;
+    return d >= 1 && d <= 17 ? d : 6;
+}
 
 #define STEPS 10
 
@@ -23,6 +34,7 @@ static int fail(const char *what)
 
 int main(void)
 {
+    const int D = digits();
     WcModel *model = wc_model_new();
     WcState state;
     WcEvent event;
@@ -50,9 +62,9 @@ int main(void)
                 status = fail("wc_model_get_event");
                 break;
             }
-            printf("event %zu %s step=%d t=%.17g E_before=%.17g E_after=%.17g\n", printed,
-                   EVENT_NAMES[event.kind], event.step, event.t, event.energy_before,
-                   event.energy_after);
+            printf("event %zu %s step=%d t=%.*g E_before=%.*g E_after=%.*g\n", printed,
+                   EVENT_NAMES[event.kind], event.step, D, event.t, D, event.energy_before,
+                   D, event.energy_after);
         }
     }
 
@@ -61,19 +73,19 @@ int main(void)
             status = fail("wc_model_get_step_record");
             break;
         }
-        printf("step %d t_start=%.17g duration=%.17g length=%.17g energy_lost=%.17g "
-               "knee_lock_loss=%.17g heel_strike_loss=%.17g viscous_loss=%.17g "
-               "muscle_work=%.17g cost_of_transport=%.17g\n",
-               step.index, step.t_start, step.duration, step.step_length, step.energy_lost,
-               step.knee_lock_loss, step.heel_strike_loss, step.viscous_loss, step.muscle_work,
-               step.cost_of_transport);
+        printf("step %d t_start=%.*g duration=%.*g length=%.*g energy_lost=%.*g "
+               "knee_lock_loss=%.*g heel_strike_loss=%.*g viscous_loss=%.*g "
+               "muscle_work=%.*g cost_of_transport=%.*g\n",
+               step.index, D, step.t_start, D, step.duration, D, step.step_length, D, step.energy_lost,
+               D, step.knee_lock_loss, D, step.heel_strike_loss, D, step.viscous_loss, D, step.muscle_work,
+               D, step.cost_of_transport);
     }
 
     if (wc_model_get_state(model, &state) != WC_OK) {
         status = fail("wc_model_get_state");
     } else {
-        printf("final t=%.17g phase=%d heel_strikes=%d energy=%.17g energy_lost=%.17g\n", state.t,
-               state.phase, state.step_count, state.energy, state.energy_lost);
+        printf("final t=%.*g phase=%d heel_strikes=%d energy=%.*g energy_lost=%.*g\n", D, state.t,
+               state.phase, state.step_count, D, state.energy, D, state.energy_lost);
     }
     wc_model_free(model);
     return status;

@@ -185,6 +185,9 @@ fn remove_stale_dirs(tmp: &Path) {
 fn program(path: &Path) -> Command {
     let mut cmd = Command::new(path);
     cmd.env_remove("LD_LIBRARY_PATH");
+    // Every digit of a double, to compare with the Rust API to 1e-12 (the examples
+    // print 6 significant digits by default).
+    cmd.env("WC_DIGITS", "17");
     cmd
 }
 
@@ -472,6 +475,41 @@ fn simulate_walk_prints_the_rust_api_events_and_steps() {
     assert_close("final t", num(&last, "t"), snap.t_s);
     assert_close("final energy", num(&last, "energy"), snap.energy_j);
     assert_eq!(num(&last, "heel_strikes") as usize, snap.heel_strikes);
+}
+
+#[test]
+fn the_examples_print_six_significant_digits_unless_asked_for_more() {
+    let out = program(&built().exe("simulate_walk"))
+        .env_remove("WC_DIGITS")
+        .output()
+        .unwrap();
+    assert_success("simulate_walk", &out);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let last = fields(text.lines().find(|l| l.starts_with("final ")).unwrap());
+    for key in ["t", "energy", "energy_lost"] {
+        let digits = last[key]
+            .trim_start_matches('-')
+            .split('e')
+            .next()
+            .unwrap()
+            .chars()
+            .filter(char::is_ascii_digit)
+            .collect::<String>();
+        let significant = digits.trim_start_matches('0').len();
+        assert!(
+            (1..=6).contains(&significant),
+            "{key}={}: {text}",
+            last[key]
+        );
+    }
+    // The same numbers as the full-precision run, rounded.
+    let full = run("simulate_walk", &[]);
+    let full = fields(full.lines().find(|l| l.starts_with("final ")).unwrap());
+    let (short, long) = (num(&last, "energy"), num(&full, "energy"));
+    assert!(
+        (short - long).abs() <= 5e-6 * long.abs(),
+        "{short} vs {long}"
+    );
 }
 
 /// What prosthetic_knee.c reports for one damping coefficient, from the Rust API.

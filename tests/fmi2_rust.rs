@@ -1263,6 +1263,11 @@ fn the_end_of_the_walk_is_a_discard_with_terminated_and_last_time() {
         (fmi2Discard, "logStatusDiscard")
     );
     assert!(last.text.contains("knee still flexed"), "{}", last.text);
+    assert!(
+        last.text.contains("every input at 0 (tau_hip, tau_knee)"),
+        "{}",
+        last.text
+    );
     unsafe {
         assert_eq!(
             fmi2GetBooleanStatus(f.c, fmi2Terminated, &mut terminated),
@@ -1476,6 +1481,30 @@ fn instances_are_independent_and_threads_give_identical_results() {
     });
     assert_eq!(threaded, sequential);
     assert_ne!(sequential[0], sequential[1], "the inputs matter");
+}
+
+#[test]
+fn a_walk_ended_by_a_constant_knee_torque_names_the_input_in_its_discard() {
+    // A steady flexing knee torque keeps the knee from locking: the heel strikes
+    // with the knee flexed and the walk ends inside a step.
+    let f = Fmu::started(&[("tau_knee", 3.0)]);
+    let mut status = fmi2OK;
+    for k in 0..3000 {
+        status = f.step(k as f64 * 1e-3, 1e-3);
+        if status != fmi2OK && status != fmi2Warning {
+            break;
+        }
+    }
+    assert_eq!(status, fmi2Discard, "{:?}", f.messages());
+    let m = f.take_messages();
+    let last = m.last().unwrap();
+    assert_eq!(last.category, "logStatusDiscard");
+    assert!(
+        last.text
+            .contains("under the input tau_knee = 3 N.m held over the step (tau_hip = 0)"),
+        "{}",
+        last.text
+    );
 }
 
 #[test]

@@ -835,8 +835,9 @@ impl Instance {
             self.log(
                 Status::Discard,
                 &format!(
-                    "{F}: the walk ended at t = {reached} s, inside the step to {target} s: {reason}. \
-                     fmi2GetBooleanStatus(fmi2Terminated) is true, fmi2GetRealStatus(fmi2LastSuccessfulTime) = {reached}"
+                    "{F}: the walk ended at t = {reached} s, inside the step to {target} s: {reason}; {}. \
+                     fmi2GetBooleanStatus(fmi2Terminated) is true, fmi2GetRealStatus(fmi2LastSuccessfulTime) = {reached}",
+                    inputs_text(self.inputs)
                 ),
             );
             return Status::Discard;
@@ -1197,4 +1198,35 @@ fn checked_rtol(cfg: &Config, rtol: f64) -> R {
     Simulation::new(Params::default(), Gait::default(), o)
         .map(|_| ())
         .map_err(|e| e.to_string())
+}
+
+/// The inputs held over a step that ended the walk, by name: what the master drove the
+/// walker with (`under the input tau_knee = 5 N.m held over the step (tau_hip = 0)`).
+fn inputs_text(inputs: [f64; 2]) -> String {
+    let named = |keep: fn(f64) -> bool| -> Vec<String> {
+        super::variables::INPUTS
+            .iter()
+            .zip(inputs)
+            .filter(|(_, v)| keep(*v))
+            .map(|((name, _), v)| format!("{name} = {v} N.m"))
+            .collect()
+    };
+    let driving = named(|v| v != 0.0);
+    if driving.is_empty() {
+        return "with every input at 0 (tau_hip, tau_knee): the passive walk itself ended".into();
+    }
+    let zero: Vec<String> = named(|v| v == 0.0)
+        .into_iter()
+        .map(|s| s.trim_end_matches(" N.m").to_string())
+        .collect();
+    format!(
+        "under the input{} {} held over the step{}",
+        if driving.len() == 1 { "" } else { "s" },
+        driving.join(", "),
+        if zero.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", zero.join(", "))
+        }
+    )
 }

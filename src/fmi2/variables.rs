@@ -602,21 +602,22 @@ fn display_for(unit: Option<&'static str>) -> Option<&'static str> {
     }
 }
 
+/// The input torques, in the order of their value references (from [`VR_INPUTS`]):
+/// name and description.
+pub const INPUTS: [(&str, &str); 2] = [
+    (
+        "tau_hip",
+        "hip torque on the swing leg, positive flexes; held over each communication step",
+    ),
+    (
+        "tau_knee",
+        "knee torque on the swing leg, positive flexes; held over each communication step",
+    ),
+];
+
 fn build() -> Vec<Variable> {
     let mut v = Vec::new();
-    for (i, (name, description)) in [
-        (
-            "tau_hip",
-            "hip torque on the swing leg, positive flexes; held over each communication step",
-        ),
-        (
-            "tau_knee",
-            "knee torque on the swing leg, positive flexes; held over each communication step",
-        ),
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    for (i, (name, description)) in INPUTS.into_iter().enumerate() {
         v.push(Variable {
             name,
             vr: VR_INPUTS + i as u32,
