@@ -129,3 +129,183 @@ fn the_suggested_reproduce_command_runs_as_printed_and_gives_the_final_fit() {
         "{rms} vs {final_rms}: {line}"
     );
 }
+
+const NORMAL: &str = "data/cycles/normal_cycle.mot";
+const NORMAL_EVENTS: &str =
+    "right.toe_off=62,right.heel_strike=100,left.toe_off=12,left.heel_strike=50";
+
+/// The normal cycle turned to start at `start` % (a cycle file whose first sample is
+/// not a heel strike): the same stride, the record rolled.
+fn rolled_cycle(dir: &std::path::Path, start: usize) -> String {
+    let text = std::fs::read_to_string(repo(NORMAL)).unwrap();
+    let (head, body) = text.split_once("endheader\n").unwrap();
+    let mut lines = body.lines();
+    let labels = lines.next().unwrap();
+    // 0..98 % (the 100 % row is the 0 % row again), rolled, then closed again.
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split('\t').collect()).collect();
+    let one = &rows[..rows.len() - 1];
+    let k = start / 2;
+    let mut out = Vec::new();
+    for i in 0..=one.len() {
+        let src = &one[(k + i) % one.len()];
+        out.push(format!("{}\t{}", 2 * i, src[1..].join("\t")));
+    }
+    let path = dir.join(format!("rolled_{start}.mot"));
+    std::fs::write(
+        &path,
+        format!("{head}endheader\n{labels}\n{}\n", out.join("\n")),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn a_normalised_cycle_with_events_by_hand_gives_its_swings_in_seconds() {
+    let normal = repo(NORMAL);
+    let doc = json(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        NORMAL_EVENTS,
+        "--json",
+    ]);
+    assert_eq!(doc["events"]["source"], "given");
+    let swings = doc["swings"].as_array().unwrap();
+    assert_eq!(swings.len(), 2, "{swings:?}");
+    let right = swings.iter().find(|s| s["leg"] == "right").unwrap();
+    // 62 % and 100 % of a 1.1 s stride.
+    assert!(
+        (right["toe_off_s"].as_f64().unwrap() - 0.682).abs() < 1e-12,
+        "{right}"
+    );
+    assert!(
+        (right["heel_strike_s"].as_f64().unwrap() - 1.1).abs() < 1e-12,
+        "{right}"
+    );
+    assert_eq!(right["complete"], true);
+    // 2 % steps of 22 ms from 0.682 s to 1.1 s: 62 %, ..., 100 %.
+    assert_eq!(right["samples"], 20);
+    assert_eq!(doc["source"]["rate_hz"].as_f64().unwrap().round(), 45.0);
+    // A cadence of 109.09 steps/min is the same stride.
+    let by_cadence = json(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cadence",
+        "109.0909090909",
+        "--events-at",
+        NORMAL_EVENTS,
+        "--json",
+    ]);
+    let t = by_cadence["swings"][1]["heel_strike_s"].as_f64().unwrap();
+    assert!((t - 1.1).abs() < 1e-9, "{t}");
+    // An events file takes the same items, with comments.
+    let dir = scratch("cycle");
+    let events = dir.join("events.txt");
+    std::fs::write(
+        &events,
+        "# Perry's phases\nright.toe_off=62\nright.heel_strike=100\n",
+    )
+    .unwrap();
+    let from_file = json(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-file",
+        &events.display().to_string(),
+        "--json",
+    ]);
+    assert_eq!(from_file["swings"][0]["toe_off_s"], right["toe_off_s"]);
+}
+
+#[test]
+fn a_swing_that_wraps_around_the_cycles_end_is_the_same_swing() {
+    let dir = scratch("wrap");
+    // Start the file at 80 %: the right toe-off is at 82 %, its heel strike at 20 %.
+    let rolled = rolled_cycle(&dir, 80);
+    let wrapped = json(&[
+        "swings",
+        "--data",
+        &rolled,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        "right.toe_off=82,right.heel_strike=20",
+        "--json",
+    ]);
+    let s = &wrapped["swings"][0];
+    assert_eq!(s["complete"], true, "{s}");
+    assert!(
+        (s["heel_strike_s"].as_f64().unwrap() - 1.32).abs() < 1e-12,
+        "{s}"
+    );
+    assert_eq!(s["samples"], 20);
+    // The same samples as the unrolled cycle's swing: the same fit.
+    let fit = |data: &str, events: &str| {
+        json(&[
+            "fit",
+            "--data",
+            data,
+            "--cycle-s",
+            "1.1",
+            "--events-at",
+            events,
+            "--json",
+        ])
+    };
+    let a = fit(&rolled, "right.toe_off=82,right.heel_strike=20");
+    let b = fit(&repo(NORMAL), "right.toe_off=62,right.heel_strike=100");
+    let rms = |d: &Value| d["rows"][0]["summary"]["rms_after_deg"].as_f64().unwrap();
+    assert!(rms(&a).is_finite() && rms(&a) > 0.0, "{a}");
+    assert!(
+        (rms(&a) - rms(&b)).abs() < 1e-6 * rms(&b),
+        "{} vs {}",
+        rms(&a),
+        rms(&b)
+    );
+}
+
+#[test]
+fn a_cycle_is_refused_where_it_cannot_be_one() {
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (code, _, err) = cli(&["swings", "--data", &ik, "--cycle-s", "1.1"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("not one normalised cycle") && err.contains("0-2.5"),
+        "{err}"
+    );
+    let normal = repo(NORMAL);
+    let (code, _, err) = cli(&["swings", "--data", &normal, "--cycle-s", "0.1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--cycle-s 0.1"), "{err}");
+    let (code, _, err) = cli(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        "right.toe_off=140",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("right.toe_off=140") && err.contains("outside"),
+        "{err}"
+    );
+    let (code, _, err) = cli(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        "right.toe_off=62,right.toe_off=70",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("two toe_off"), "{err}");
+}

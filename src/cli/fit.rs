@@ -125,6 +125,10 @@ impl FitInput {
             ("--angles", t.angles.clone()),
             ("--swing", t.swing.clone()),
             ("--leg", (t.leg != "both").then(|| t.leg.clone())),
+            ("--cycle-s", t.cycle_s.map(|v| v.to_string())),
+            ("--cadence", t.cadence.map(|v| v.to_string())),
+            ("--events-at", t.events_at.clone()),
+            ("--events-file", path(&t.events_file)),
             ("--model", path(&self.model.model)),
             ("--preset", self.model.preset.clone()),
         ] {

@@ -8,6 +8,7 @@ use serde_json::{Value, json};
 
 use crate::batch::BatchFile;
 use crate::data::AngleRoute;
+use crate::data::cycle::CycleOptions;
 use crate::data::events::{EventSource, event_text};
 use crate::data::opensim::leg_name;
 use crate::data::swings::complete_swings;
@@ -50,6 +51,29 @@ pub struct TrialArgs {
     /// `all` complete swings of --leg (default).
     #[arg(long, value_name = "N|all")]
     pub swing: Option<String>,
+    /// The file is one normalised gait cycle (time 0-1, or 0-100 %): its stride time in
+    /// seconds (heel strike to the same foot's next), which puts the axis into seconds.
+    /// The cycle is laid twice end to end, so a swing may wrap around its end.
+    #[arg(long = "cycle-s", value_name = "S", conflicts_with = "cadence")]
+    pub cycle_s: Option<f64>,
+    /// As --cycle-s, from the cadence in steps per minute (stride time 120 / cadence).
+    #[arg(long, value_name = "STEPS_PER_MIN")]
+    pub cadence: Option<f64>,
+    /// Gait events given by hand, replacing the trial's own: LEG.EVENT=TIME,... with LEG
+    /// left|right and EVENT toe_off|heel_strike, times on the file's own axis (seconds;
+    /// for a cycle, the fraction or per cent as written), e.g.
+    /// --events-at left.toe_off=0.62,left.heel_strike=1.0. In a cycle a heel strike at
+    /// or before its toe-off is the next stride's.
+    #[arg(
+        long = "events-at",
+        value_name = "LIST",
+        conflicts_with = "events_file"
+    )]
+    pub events_at: Option<String>,
+    /// As --events-at, the items read from FILE (separated by commas, spaces or lines;
+    /// `#` starts a comment).
+    #[arg(long = "events-file", value_name = "FILE")]
+    pub events_file: Option<PathBuf>,
 }
 
 impl TrialArgs {
@@ -74,6 +98,19 @@ impl TrialArgs {
                     ));
                 }
             },
+            cycle: match (self.cycle_s, self.cadence) {
+                (Some(s), _) => Some(CycleOptions::new(s).map_err(|e| e.to_string())?),
+                (None, Some(c)) => Some(CycleOptions::from_cadence(c).map_err(|e| e.to_string())?),
+                (None, None) => None,
+            },
+            events_at: match (&self.events_at, &self.events_file) {
+                (Some(s), _) => Some(s.clone()),
+                (None, Some(p)) => Some(
+                    std::fs::read_to_string(p)
+                        .map_err(|e| format!("--events-file {}: {e}", p.display()))?,
+                ),
+                (None, None) => None,
+            },
             ..Default::default()
         })
     }
@@ -97,6 +134,10 @@ impl TrialArgs {
             ("--angles", self.angles.is_some()),
             ("--leg", self.leg != "both"),
             ("--swing", self.swing.is_some()),
+            ("--cycle-s", self.cycle_s.is_some()),
+            ("--cadence", self.cadence.is_some()),
+            ("--events-at", self.events_at.is_some()),
+            ("--events-file", self.events_file.is_some()),
         ];
         match given.iter().find(|(_, g)| *g) {
             Some((flag, _)) => Err(format!(

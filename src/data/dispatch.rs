@@ -7,6 +7,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::c3d::{AngleRoute, C3dError, MarkerOptions, read_c3d};
+use super::cycle::{
+    CycleClock, CycleError, CycleOptions, cycle_trial, given_events, parse_given_events,
+    swings_of_one_cycle,
+};
 use super::events::{EventError, EventSource, GaitEvents, detect_events};
 use super::markers::{MarkerError, MarkerMapping};
 use super::opensim::{ColumnsError, CoordinateColumns, OpenSimError, read_coordinates, read_grf};
@@ -34,6 +38,13 @@ pub struct TrialOptions {
     /// Thigh length over leg length, used to draw the leg line from thigh and shank
     /// angles (the walker's L1/L by default).
     pub thigh_length_frac: f64,
+    /// The file is one normalised gait cycle of this stride (`--cycle-s`, `--cadence`).
+    #[serde(default)]
+    pub cycle: Option<CycleOptions>,
+    /// Gait events given by hand, `LEG.EVENT=TIME,...` on the file's own time axis
+    /// (`--events-at`, `--events-file`); they replace the trial's own.
+    #[serde(default)]
+    pub events_at: Option<String>,
 }
 
 impl Default for TrialOptions {
@@ -45,6 +56,8 @@ impl Default for TrialOptions {
             markers: None,
             angles: AngleRoute::Auto,
             thigh_length_frac: Params::default().thigh_length_frac,
+            cycle: None,
+            events_at: None,
         }
     }
 }
@@ -92,6 +105,12 @@ pub enum TrialError {
 
     #[error(transparent)]
     Events(#[from] EventError),
+
+    #[error(transparent)]
+    Cycle(#[from] CycleError),
+
+    #[error("--events {forced} and --events-at: give the events one way")]
+    TwoEventSources { forced: EventSource },
 }
 
 /// The trial format an extension stands for (`mot`, `sto`, `trc`, `c3d`, `csv`).
@@ -146,6 +165,26 @@ fn marker_options(options: &TrialOptions) -> Result<MarkerOptions, TrialError> {
 /// `options.grf`; C3D files (markers, Plug-in Gait outputs, events, force plates); OpenSim
 /// `.trc` markers (with a `--markers` mapping).
 pub fn read_trial(path: &Path, options: &TrialOptions) -> Result<Trial, TrialError> {
+    Ok(read_clocked_trial(path, options)?.0)
+}
+
+/// As [`read_trial`], with the cycle's clock when `options.cycle` makes one normalised
+/// cycle a trial in seconds.
+fn read_clocked_trial(
+    path: &Path,
+    options: &TrialOptions,
+) -> Result<(Trial, Option<CycleClock>), TrialError> {
+    let trial = read_file_trial(path, options)?;
+    match options.cycle {
+        Some(c) => {
+            let (trial, clock) = cycle_trial(trial, c)?;
+            Ok((trial, Some(clock)))
+        }
+        None => Ok((trial, None)),
+    }
+}
+
+fn read_file_trial(path: &Path, options: &TrialOptions) -> Result<Trial, TrialError> {
     let label = path.display().to_string();
     let format = trial_format(path).ok_or_else(|| TrialError::UnknownExtension {
         path: label.clone(),
@@ -198,16 +237,32 @@ pub struct CutTrial {
     pub trial: Trial,
     pub events: GaitEvents,
     pub swings: Vec<Swing>,
+    /// For one normalised cycle: its axis and stride.
+    pub cycle: Option<CycleClock>,
 }
 
 /// Read a trial, find its events and cut its swings.
 pub fn read_swings(path: &Path, options: &TrialOptions) -> Result<CutTrial, TrialError> {
-    let trial = read_trial(path, options)?;
-    let events = detect_events(&trial, options.events)?;
-    let swings = cut_swings(&trial, &events);
+    let (mut trial, cycle) = read_clocked_trial(path, options)?;
+    let forced = match &options.events_at {
+        Some(spec) => {
+            if let Some(forced) = options.events.filter(|&e| e != EventSource::Given) {
+                return Err(TrialError::TwoEventSources { forced });
+            }
+            trial.events = given_events(&trial, &parse_given_events(spec)?, cycle.as_ref())?;
+            Some(EventSource::Given)
+        }
+        None => options.events,
+    };
+    let events = detect_events(&trial, forced)?;
+    let mut swings = cut_swings(&trial, &events);
+    if let Some(clock) = &cycle {
+        swings = swings_of_one_cycle(swings, clock);
+    }
     Ok(CutTrial {
         trial,
         events,
         swings,
+        cycle,
     })
 }

@@ -30,6 +30,9 @@
 //!    plate feels the foot (swing-leg retraction): on the OpenSim example trial the
 //!    maxima lead the plate's strikes by 1–1.7 samples at 60 Hz, the minima trail foot
 //!    off by 0.4–1.1 samples.
+//!
+//! Events given by hand (`--events-at`; [`crate::data::cycle`]) replace all three
+//! ([`EventSource::Given`]).
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -56,6 +59,8 @@ pub enum EventSource {
     FileEvents,
     ForcePlates,
     Kinematics,
+    /// Given by hand (`--events-at`, `--events-file`): the trial's events replaced.
+    Given,
 }
 
 impl EventSource {
@@ -75,6 +80,7 @@ impl EventSource {
             Self::FileEvents => "file_events",
             Self::ForcePlates => "force_plates",
             Self::Kinematics => "kinematics",
+            Self::Given => "given",
         }
     }
 }
@@ -173,6 +179,7 @@ pub fn detect_events(trial: &Trial, forced: Option<EventSource>) -> Result<GaitE
         Some(EventSource::FileEvents) => file_events(trial),
         Some(EventSource::ForcePlates) => plate_events(trial),
         Some(EventSource::Kinematics) => Ok(kinematic_events(trial)),
+        Some(EventSource::Given) => Ok(given_as_events(trial)),
         None if !trial.events.is_empty() => file_events(trial),
         None if !trial.force_plates.is_empty() => plate_events(trial),
         None => Ok(kinematic_events(trial)),
@@ -299,6 +306,18 @@ fn plate_events(trial: &Trial) -> Result<GaitEvents, EventError> {
         events,
         contacts,
     })
+}
+
+/// The events given by hand, which [`crate::data::read_swings`] put in the trial's
+/// place of its own.
+fn given_as_events(trial: &Trial) -> GaitEvents {
+    let mut events = trial.events.clone();
+    events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    GaitEvents {
+        source: EventSource::Given,
+        events,
+        contacts: Vec::new(),
+    }
 }
 
 /// Interior extrema of `y` that stand out by `swing` on both sides: (index, is maximum).

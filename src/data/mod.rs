@@ -25,6 +25,7 @@
 mod c3d;
 mod c3d_events;
 mod csv;
+pub mod cycle;
 mod dispatch;
 mod error;
 pub mod events;
