@@ -4,9 +4,11 @@
 //! [`kind`](RequestError::kind) each boundary maps once (exit code, `WC_ERR_*`).
 
 use crate::config::ModelConfig;
+use crate::data::assumptions::broken_assumptions;
 use crate::data::swings::swing_by_number;
 use crate::data::{
-    Measurement, Rules, TrialOptions, plausibility, read_measurement_csv, read_swings,
+    Measurement, PlausibilityWarning, Rules, TrialOptions, plausibility, read_measurement_csv,
+    read_swings,
 };
 use crate::diagnose::stepwise::add_in_turn;
 use crate::diagnose::{DiagnoseOptions, Diagnosis, diagnose_with, floor, stepwise};
@@ -446,13 +448,30 @@ impl FitRequest {
             .collect()
     }
 
-    /// The data: the CSV, or the swing of the trial.
-    fn measurement(&self) -> Result<Measurement, RequestError> {
+    /// The data: the CSV, or the swing of the trial with what its stance leg breaks of
+    /// the model's assumptions.
+    fn measurement(&self) -> Result<(Measurement, Vec<PlausibilityWarning>), RequestError> {
         match self.swing {
-            None => read_measurement_csv(&self.data).map_err(RequestError::data),
+            None => Ok((
+                read_measurement_csv(&self.data).map_err(RequestError::data)?,
+                Vec::new(),
+            )),
             Some(n) => {
                 let cut = read_swings(&self.data, &self.trial).map_err(RequestError::data)?;
-                swing_by_number(&cut.trial, &cut.swings, n).map_err(RequestError::data)
+                let m = swing_by_number(&cut.trial, &cut.swings, n).map_err(RequestError::data)?;
+                let broken = cut
+                    .swings
+                    .iter()
+                    .find(|s| s.number == n)
+                    .map(|s| broken_assumptions(&cut.trial, s, self.trial.thigh_length_frac))
+                    .unwrap_or_default();
+                Ok((
+                    m,
+                    broken
+                        .into_iter()
+                        .map(PlausibilityWarning::ModelAssumption)
+                        .collect(),
+                ))
             }
         }
     }
@@ -461,15 +480,16 @@ impl FitRequest {
     /// free (or anchored), the requested parameters free.
     pub fn problem(&self) -> Result<Problem, RequestError> {
         let (layout, free) = (self.layout()?, self.free_params()?);
-        let measurement = self
-            .measurement()?
+        let (measurement, broken) = self.measurement()?;
+        let measurement = measurement
             .shifted(self.time_offset_s)
             .map_err(RequestError::data)?;
         let rules = Rules {
             accept_implausible: self.accept_implausible,
         };
-        let data_warnings = plausibility::check(&measurement, &rules)
+        let mut data_warnings = plausibility::check(&measurement, &rules)
             .map_err(|e| RequestError::new(RequestErrorKind::Implausible, e))?;
+        data_warnings.extend(broken);
         let mut p = Problem::new(
             measurement,
             self.model.params,

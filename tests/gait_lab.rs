@@ -309,3 +309,137 @@ fn a_cycle_is_refused_where_it_cannot_be_one() {
     assert_eq!(code, 2);
     assert!(err.contains("two toe_off"), "{err}");
 }
+
+/// OpenSim's example trial in crouch: both knees 50 deg more flexed, both thighs 25 deg
+/// more (the trunk over the feet).
+fn crouch_ik(dir: &std::path::Path) -> String {
+    let text =
+        std::fs::read_to_string(repo("data/opensim/subject01/subject01_walk_IK.mot")).unwrap();
+    let (head, body) = text.split_once("endheader\n").unwrap();
+    let mut lines = body.lines();
+    let labels: Vec<&str> = lines.next().unwrap().split('\t').collect();
+    let col = |name: &str| labels.iter().position(|l| *l == name).unwrap();
+    let shifts = [
+        (col("knee_angle_r"), -50.0),
+        (col("knee_angle_l"), -50.0),
+        (col("hip_flexion_r"), 25.0),
+        (col("hip_flexion_l"), 25.0),
+    ];
+    let rows: Vec<String> = lines
+        .map(|l| {
+            let mut v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            for (c, d) in shifts {
+                v[c] += d;
+            }
+            v.iter().map(f64::to_string).collect::<Vec<_>>().join("\t")
+        })
+        .collect();
+    let path = dir.join("crouch_IK.mot");
+    std::fs::write(
+        &path,
+        format!(
+            "{head}endheader\n{}\n{}\n",
+            labels.join("\t"),
+            rows.join("\n")
+        ),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn a_crouched_stance_leg_is_said_to_break_the_model_and_a_normal_one_is_not() {
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let normal = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (code, text, err) = cli(&["swings", "--data", &normal, "--grf", &grf]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        !text.contains("warning:"),
+        "normal walking breaks nothing: {text}"
+    );
+    let dir = scratch("crouch");
+    let crouch = crouch_ik(&dir);
+    let doc = json(&["swings", "--data", &crouch, "--grf", &grf, "--json"]);
+    for s in doc["swings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["complete"] == true)
+    {
+        let broken = s["broken_assumptions"].as_array().unwrap();
+        let knee = broken
+            .iter()
+            .find(|b| b["kind"] == "stance_knee_flexed")
+            .unwrap();
+        // The crouch adds 50 deg to a stance knee that flexes ~10 deg on average.
+        let mean = knee["mean_deg"].as_f64().unwrap();
+        assert!((50.0..70.0).contains(&mean), "{knee}");
+        let hip = broken
+            .iter()
+            .find(|b| b["kind"] == "hip_off_circle")
+            .unwrap();
+        // A 60 deg knee with L1/L = 0.42: the hip-ankle distance is 0.87 L.
+        let short = hip["max_shortfall_frac"].as_f64().unwrap();
+        assert!((0.1..0.25).contains(&short), "{hip}");
+    }
+    // A fit of the crouched swing carries the warning in its result.
+    let fit = json(&[
+        "fit", "--data", &crouch, "--grf", &grf, "--swing", "2", "--json",
+    ]);
+    let warnings = fit["rows"][0]["summary"]["data_warnings"]
+        .as_array()
+        .unwrap();
+    assert!(
+        warnings.iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .contains("stance (right) knee is flexed by")),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn the_stance_ankle_torque_is_labelled_and_torques_are_given_per_kilogram() {
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (code, text, err) = cli(&[
+        "inverse-dynamics",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--swing",
+        "2",
+        "--body-mass-kg",
+        "72.6",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        text.contains("body mass of 72.6 kg (--body-mass-kg)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("* the whole body's moment about the stance ankle"),
+        "{text}"
+    );
+    for joint in ["stance ankle*", "swing hip", "swing knee"] {
+        let line = text.lines().find(|l| l.starts_with(joint)).unwrap();
+        let v: Vec<f64> = line[joint.len()..]
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        // peak N m, peak N m/kg: the second is the first over the body mass.
+        assert!((v[0] / 72.6 - v[1]).abs() < 1e-3, "{line}");
+    }
+    let (code, _, err) = cli(&[
+        "inverse-dynamics",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--body-mass-kg",
+        "0",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--body-mass-kg 0"), "{err}");
+}

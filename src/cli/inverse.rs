@@ -45,6 +45,10 @@ pub struct InverseArgs {
     /// the angles unfiltered (noise-free data only).
     #[arg(long = "cutoff-hz", default_value_t = crate::inverse::DEFAULT_CUTOFF_HZ, value_name = "F")]
     pub cutoff_hz: f64,
+    /// The subject's body mass (kg) that the text's N m/kg divide by; default: the
+    /// model's total mass (`--param total_mass_kg=...`).
+    #[arg(long = "body-mass-kg", value_name = "KG")]
+    pub body_mass_kg: Option<f64>,
     /// Known added point masses, as for `walkcycle fit`.
     #[arg(long = "added-mass", value_name = "SPEC")]
     pub added_mass: Vec<String>,
@@ -82,6 +86,21 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
         .refuse_for_csv()?;
     }
     req.added_mass = a.added_mass.clone();
+    let body = match a.body_mass_kg {
+        Some(m) if m.is_finite() && (10.0..=300.0).contains(&m) => BodyMass {
+            kg: m,
+            source: "--body-mass-kg",
+        },
+        Some(m) => {
+            return Err(format!(
+                "--body-mass-kg {m}: expected a body mass of 10-300 kg"
+            ));
+        }
+        None => BodyMass {
+            kg: req.model.params.total_mass_kg,
+            source: "the model's total mass; give the subject's with --body-mass-kg",
+        },
+    };
     let (doc, swings) = run_inverse_dynamics(&req).map_err(|e| e.flag_text())?;
     let torques: Vec<SwingTorques> = swings.iter().map(|s| s.torques.clone()).collect();
     if let Some(path) = &a.out {
@@ -94,7 +113,7 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
     if a.json {
         super::print_json(&doc)
     } else {
-        print!("{}", summary(&swings, req.cutoff_hz));
+        print!("{}", summary(&swings, req.cutoff_hz, &body));
         Ok(())
     }
 }
@@ -140,8 +159,27 @@ pub fn torques_csv(swings: &[SwingTorques]) -> String {
     o
 }
 
-fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>) -> String {
-    let mut o = String::new();
+/// The mass the text normalises torques by, and where it came from.
+struct BodyMass {
+    kg: f64,
+    source: &'static str,
+}
+
+/// What each joint's torque is, for the table.
+fn joint_label(name: &str) -> &'static str {
+    match name {
+        "ankle" => "stance ankle*",
+        "hip" => "swing hip",
+        _ => "swing knee",
+    }
+}
+
+fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>, body: &BodyMass) -> String {
+    let mut o = format!(
+        "torques in N m and N m/kg of a body mass of {} kg ({})
+",
+        body.kg, body.source
+    );
     let filter = match cutoff_hz {
         Some(f) => format!("zero-lag 2nd-order Butterworth at {f} Hz"),
         None => "unfiltered".into(),
@@ -161,8 +199,8 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>) -> String {
         );
         let _ = writeln!(
             o,
-            "{:<8} {:>14} {:>14} {:>16}",
-            "joint", "peak torque", "RMS torque", "RMS remainder"
+            "{:<14} {:>14} {:>12} {:>14} {:>16}",
+            "joint", "peak torque", "peak", "RMS torque", "RMS remainder"
         );
         for (j, name) in JOINTS.iter().enumerate() {
             let peak = s
@@ -172,11 +210,20 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>) -> String {
                 .fold(0.0f64, |m, v| m.max(v.abs()));
             let _ = writeln!(
                 o,
-                "{name:<8} {peak:>10.3} N m {:>10.3} N m {:>12.3} N m",
+                "{:<14} {peak:>10.3} N m {:>7.3} N m/kg {:>10.3} N m {:>12.3} N m",
+                joint_label(name),
+                peak / body.kg,
                 crate::fit::rms(s.torque_nm.joint(j)),
                 crate::fit::rms(s.remainder_nm.joint(j))
             );
         }
+        let _ = writeln!(
+            o,
+            "* the whole body's moment about the stance ankle, held fixed on the floor by \
+             the model: what turning the body over a straight stance leg needs, not a \
+             measured ankle moment (the foot, the stance knee and the ground reaction \
+             are not in the model)"
+        );
         if let Some(r) = &swing.reference {
             let figure = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
             for (name, g) in [("hip", &r.hip), ("knee", &r.knee)] {

@@ -8,6 +8,7 @@ use serde_json::{Value, json};
 
 use crate::batch::BatchFile;
 use crate::data::AngleRoute;
+use crate::data::assumptions::broken_assumptions;
 use crate::data::cycle::CycleOptions;
 use crate::data::events::{EventSource, event_text};
 use crate::data::opensim::leg_name;
@@ -180,7 +181,12 @@ fn swing_file(data: &Path, s: &Swing) -> String {
 }
 
 /// The swings document (schema walkcycle.swings/1).
-pub fn swings_json(cut: &CutTrial, legs: &[Leg], files: &[(usize, String)]) -> Value {
+pub fn swings_json(
+    cut: &CutTrial,
+    legs: &[Leg],
+    files: &[(usize, String)],
+    thigh_length_frac: f64,
+) -> Value {
     let t = &cut.trial;
     let swings: Vec<Value> = cut
         .swings
@@ -200,6 +206,7 @@ pub fn swings_json(cut: &CutTrial, legs: &[Leg], files: &[(usize, String)]) -> V
                 "reason": s.defect.as_ref().map(ToString::to_string),
                 "defect": s.defect,
                 "file": files.iter().find(|(n, _)| *n == s.number).map(|(_, f)| f),
+                "broken_assumptions": broken_assumptions(t, s, thigh_length_frac),
             })
         })
         .collect();
@@ -227,7 +234,7 @@ pub fn swings_json(cut: &CutTrial, legs: &[Leg], files: &[(usize, String)]) -> V
 }
 
 /// The swings as text: the source, the plates, one line per swing.
-pub fn swings_text(cut: &CutTrial, legs: &[Leg]) -> String {
+pub fn swings_text(cut: &CutTrial, legs: &[Leg], thigh_length_frac: f64) -> String {
     let t = &cut.trial;
     let mut o = String::new();
     let _ = writeln!(
@@ -278,6 +285,9 @@ pub fn swings_text(cut: &CutTrial, legs: &[Leg]) -> String {
             time(s.heel_strike_s),
             s.samples()
         );
+        for b in broken_assumptions(t, s, thigh_length_frac) {
+            let _ = writeln!(o, "{:>7}warning: {b}", "");
+        }
     }
     o
 }
@@ -368,15 +378,16 @@ pub fn run(a: &SwingsArgs) -> Result<(), String> {
         );
     }
     let legs = a.trial.legs()?;
-    let cut = read_swings(&a.data, &a.trial.options()?).map_err(|e| e.to_string())?;
+    let options = a.trial.options()?;
+    let cut = read_swings(&a.data, &options).map_err(|e| e.to_string())?;
     let files = match &a.out_dir {
         Some(dir) => write_swings(dir, &a.data, &cut, &legs)?,
         None => Vec::new(),
     };
     if a.json {
-        super::print_json(&swings_json(&cut, &legs, &files))?;
+        super::print_json(&swings_json(&cut, &legs, &files, options.thigh_length_frac))?;
     } else {
-        print!("{}", swings_text(&cut, &legs));
+        print!("{}", swings_text(&cut, &legs, options.thigh_length_frac));
         if let Some(dir) = &a.out_dir {
             println!("{} swings written to {}", files.len(), dir.display());
         }

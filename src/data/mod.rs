@@ -22,6 +22,7 @@
 //! The thesis's five trials (2, 5, 9, 12, 17) ship as CSV files in `data/thesis/`, with the
 //! added weights of each trial in `data/thesis/trials.toml` ([`parse_trials_toml`]).
 
+pub mod assumptions;
 mod c3d;
 mod c3d_events;
 mod csv;

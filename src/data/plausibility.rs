@@ -257,6 +257,8 @@ pub struct ImplausibleData {
 pub enum PlausibilityWarning {
     /// A broken rule overridden with `--accept-implausible`.
     Accepted(Implausibility),
+    /// The swing's stance leg breaks what the model assumes of it (a trial's swing).
+    ModelAssumption(super::assumptions::BrokenAssumption),
 }
 
 impl fmt::Display for PlausibilityWarning {
@@ -268,6 +270,7 @@ impl fmt::Display for PlausibilityWarning {
                     "implausible data accepted (--accept-implausible): {finding}"
                 )
             }
+            Self::ModelAssumption(broken) => write!(f, "{broken}"),
         }
     }
 }
