@@ -443,3 +443,67 @@ fn the_stance_ankle_torque_is_labelled_and_torques_are_given_per_kilogram() {
     assert_eq!(code, 2);
     assert!(err.contains("--body-mass-kg 0"), "{err}");
 }
+
+#[test]
+fn a_trials_report_has_a_page_per_swing_and_one_across_them() {
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let dir = scratch("trial-report");
+    // One swing of the trial: its page.
+    let one = dir.join("one");
+    let (code, out, err) = cli(&[
+        "diagnose",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--swing",
+        "2",
+        "--filtered",
+        "--report",
+        &one.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("swing 2: "), "{out}");
+    let html = std::fs::read_to_string(one.join("index.html")).unwrap();
+    assert!(
+        html.contains("swing 2 (left"),
+        "the page names the swing as the CLI does"
+    );
+    assert!(one.join("fit.svg").exists() && one.join("residuals.svg").exists());
+    // The left leg's swings: a page each and the page across them.
+    let all = dir.join("all");
+    let (code, out, err) = cli(&[
+        "diagnose",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--leg",
+        "l",
+        "--filtered",
+        "--report",
+        &all.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("swing ")).count(),
+        2,
+        "{out}"
+    );
+    let across = std::fs::read_to_string(all.join("index.html")).unwrap();
+    for n in [2, 4] {
+        assert!(
+            across.contains(&format!("<a href=\"swing-{n}/index.html\">{n}</a>")),
+            "{across}"
+        );
+        let page = std::fs::read_to_string(all.join(format!("swing-{n}/index.html"))).unwrap();
+        assert!(page.contains("../index.html"), "each page links back");
+        let svg = std::fs::read_to_string(all.join(format!("swing-{n}/fit.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("<polyline"),
+            "a plot, not an empty file"
+        );
+    }
+    assert!(across.contains("baseline RMS across 2 swings"), "{across}");
+}

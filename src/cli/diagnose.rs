@@ -75,8 +75,19 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
         },
     };
     if let Some((files, options)) = input.trial_swings()? {
-        batch::single_file_only("--report", a.report.is_some())?;
         req.trial = options;
+        if let Some(dir) = &a.report {
+            // One page per swing and one across them (--swing N: that swing's page).
+            if a.json {
+                return Err(
+                    "--json with --report on a trial: the pages hold the swings' \
+                            diagnoses; give --out-dir DIR (without --report) for their JSON"
+                        .into(),
+                );
+            }
+            print!("{}", super::trial_report::write(dir, &req, &files)?);
+            return Ok(0);
+        }
         return batch::run_files(
             BatchKind::Diagnose,
             &req,

@@ -17,6 +17,7 @@ mod report;
 mod simulate;
 mod stepwise_report;
 mod swings;
+mod trial_report;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 

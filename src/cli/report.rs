@@ -284,7 +284,12 @@ fn legend_with(series: &[&Series], shaded: bool, lines: &str) -> String {
 }
 
 /// Write the page and the angle figure into `dir`.
-fn write_page(dir: &Path, title: &str, body: &str, links: &[(&str, &str)]) -> Result<(), String> {
+pub(super) fn write_page(
+    dir: &Path,
+    title: &str,
+    body: &str,
+    links: &[(&str, &str)],
+) -> Result<(), String> {
     let w = |name: &str, text: &str| {
         std::fs::write(dir.join(name), text)
             .map_err(|e| format!("cannot write {}: {e}", dir.join(name).display()))
@@ -357,7 +362,7 @@ pub fn write_diagnosis(
     let mut body = errata_banner(&d.thesis_errata);
     let _ = write!(
         body,
-        "<p><b>{}</b>: {}</p><p>data: {} ({} samples, {:.3} s)</p>\
+        "<p><b>{}</b>: {}</p><p>data: {} ({} samples, {:.3} s)</p>{}\
          <h2>Baseline</h2><table><tr><th>RMS</th><th>θ</th><th>σ</th><th>φ</th><th>noise (4th diff.)</th><th>floor</th><th>residuals</th><th>BIC</th></tr>\
          <tr><td>{:.3}°</td><td>{:.3}°</td><td>{:.3}°</td><td>{:.3}°</td><td>{:.3}°</td><td>{:.3}° ({})</td><td>{} (p = {:.2e})</td><td>{:.1}</td></tr></table>\
          {}<h3>Worst windows</h3><table><tr><th>channel</th><th>from [s]</th><th>to [s]</th><th>phase</th><th>RMS</th></tr>",
@@ -366,6 +371,7 @@ pub fn write_diagnosis(
         file_name(&d.data.path),
         d.data.samples,
         d.data.duration_s,
+        warnings_html(&d.data.warnings),
         b.rms_deg,
         b.rms_deg_by_channel["theta"],
         b.rms_deg_by_channel["sigma"],
