@@ -8,6 +8,8 @@ use serde_json::{Value, json};
 
 use crate::batch::BatchFile;
 use crate::data::AngleRoute;
+use crate::data::assumptions::broken_assumptions;
+use crate::data::cycle::CycleOptions;
 use crate::data::events::{EventSource, event_text};
 use crate::data::opensim::leg_name;
 use crate::data::swings::complete_swings;
@@ -50,6 +52,29 @@ pub struct TrialArgs {
     /// `all` complete swings of --leg (default).
     #[arg(long, value_name = "N|all")]
     pub swing: Option<String>,
+    /// The file is one normalised gait cycle (time 0-1, or 0-100 %): its stride time in
+    /// seconds (heel strike to the same foot's next), which puts the axis into seconds.
+    /// The cycle is laid twice end to end, so a swing may wrap around its end.
+    #[arg(long = "cycle-s", value_name = "S", conflicts_with = "cadence")]
+    pub cycle_s: Option<f64>,
+    /// As --cycle-s, from the cadence in steps per minute (stride time 120 / cadence).
+    #[arg(long, value_name = "STEPS_PER_MIN")]
+    pub cadence: Option<f64>,
+    /// Gait events given by hand, replacing the trial's own: LEG.EVENT=TIME,... with LEG
+    /// left|right and EVENT toe_off|heel_strike, times on the file's own axis (seconds;
+    /// for a cycle, the fraction or per cent as written), e.g.
+    /// --events-at left.toe_off=0.62,left.heel_strike=1.0. In a cycle a heel strike at
+    /// or before its toe-off is the next stride's.
+    #[arg(
+        long = "events-at",
+        value_name = "LIST",
+        conflicts_with = "events_file"
+    )]
+    pub events_at: Option<String>,
+    /// As --events-at, the items read from FILE (separated by commas, spaces or lines;
+    /// `#` starts a comment).
+    #[arg(long = "events-file", value_name = "FILE")]
+    pub events_file: Option<PathBuf>,
 }
 
 impl TrialArgs {
@@ -74,6 +99,19 @@ impl TrialArgs {
                     ));
                 }
             },
+            cycle: match (self.cycle_s, self.cadence) {
+                (Some(s), _) => Some(CycleOptions::new(s).map_err(|e| e.to_string())?),
+                (None, Some(c)) => Some(CycleOptions::from_cadence(c).map_err(|e| e.to_string())?),
+                (None, None) => None,
+            },
+            events_at: match (&self.events_at, &self.events_file) {
+                (Some(s), _) => Some(s.clone()),
+                (None, Some(p)) => Some(
+                    std::fs::read_to_string(p)
+                        .map_err(|e| format!("--events-file {}: {e}", p.display()))?,
+                ),
+                (None, None) => None,
+            },
             ..Default::default()
         })
     }
@@ -97,6 +135,10 @@ impl TrialArgs {
             ("--angles", self.angles.is_some()),
             ("--leg", self.leg != "both"),
             ("--swing", self.swing.is_some()),
+            ("--cycle-s", self.cycle_s.is_some()),
+            ("--cadence", self.cadence.is_some()),
+            ("--events-at", self.events_at.is_some()),
+            ("--events-file", self.events_file.is_some()),
         ];
         match given.iter().find(|(_, g)| *g) {
             Some((flag, _)) => Err(format!(
@@ -139,7 +181,12 @@ fn swing_file(data: &Path, s: &Swing) -> String {
 }
 
 /// The swings document (schema walkcycle.swings/1).
-pub fn swings_json(cut: &CutTrial, legs: &[Leg], files: &[(usize, String)]) -> Value {
+pub fn swings_json(
+    cut: &CutTrial,
+    legs: &[Leg],
+    files: &[(usize, String)],
+    thigh_length_frac: f64,
+) -> Value {
     let t = &cut.trial;
     let swings: Vec<Value> = cut
         .swings
@@ -159,6 +206,7 @@ pub fn swings_json(cut: &CutTrial, legs: &[Leg], files: &[(usize, String)]) -> V
                 "reason": s.defect.as_ref().map(ToString::to_string),
                 "defect": s.defect,
                 "file": files.iter().find(|(n, _)| *n == s.number).map(|(_, f)| f),
+                "broken_assumptions": broken_assumptions(t, s, thigh_length_frac),
             })
         })
         .collect();
@@ -186,7 +234,7 @@ pub fn swings_json(cut: &CutTrial, legs: &[Leg], files: &[(usize, String)]) -> V
 }
 
 /// The swings as text: the source, the plates, one line per swing.
-pub fn swings_text(cut: &CutTrial, legs: &[Leg]) -> String {
+pub fn swings_text(cut: &CutTrial, legs: &[Leg], thigh_length_frac: f64) -> String {
     let t = &cut.trial;
     let mut o = String::new();
     let _ = writeln!(
@@ -208,8 +256,14 @@ pub fn swings_text(cut: &CutTrial, legs: &[Leg]) -> String {
     for p in cut.events.plate_feet() {
         let _ = writeln!(o, "  plate {p}");
     }
+    let span = t.time_s[0]..=t.time_s[t.len() - 1];
     for e in &cut.events.events {
-        let _ = writeln!(o, "  {}", event_text(e));
+        let outside = if span.contains(&e.time_s) {
+            ""
+        } else {
+            " (outside the kinematics, not used)"
+        };
+        let _ = writeln!(o, "  {}{outside}", event_text(e));
     }
     let _ = writeln!(
         o,
@@ -231,6 +285,9 @@ pub fn swings_text(cut: &CutTrial, legs: &[Leg]) -> String {
             time(s.heel_strike_s),
             s.samples()
         );
+        for b in broken_assumptions(t, s, thigh_length_frac) {
+            let _ = writeln!(o, "{:>7}warning: {b}", "");
+        }
     }
     o
 }
@@ -321,15 +378,16 @@ pub fn run(a: &SwingsArgs) -> Result<(), String> {
         );
     }
     let legs = a.trial.legs()?;
-    let cut = read_swings(&a.data, &a.trial.options()?).map_err(|e| e.to_string())?;
+    let options = a.trial.options()?;
+    let cut = read_swings(&a.data, &options).map_err(|e| e.to_string())?;
     let files = match &a.out_dir {
         Some(dir) => write_swings(dir, &a.data, &cut, &legs)?,
         None => Vec::new(),
     };
     if a.json {
-        super::print_json(&swings_json(&cut, &legs, &files))?;
+        super::print_json(&swings_json(&cut, &legs, &files, options.thigh_length_frac))?;
     } else {
-        print!("{}", swings_text(&cut, &legs));
+        print!("{}", swings_text(&cut, &legs, options.thigh_length_frac));
         if let Some(dir) = &a.out_dir {
             println!("{} swings written to {}", files.len(), dir.display());
         }

@@ -22,9 +22,11 @@
 //! The thesis's five trials (2, 5, 9, 12, 17) ship as CSV files in `data/thesis/`, with the
 //! added weights of each trial in `data/thesis/trials.toml` ([`parse_trials_toml`]).
 
+pub mod assumptions;
 mod c3d;
 mod c3d_events;
 mod csv;
+pub mod cycle;
 mod dispatch;
 mod error;
 pub mod event_check;

@@ -1,0 +1,509 @@
+//! What a gait lab meets first: trials whose files do not line up, suggested
+//! commands that must run as printed, normalised cycles, the model's limits said
+//! aloud.
+
+mod common;
+
+use common::cli;
+use serde_json::Value;
+use std::path::PathBuf;
+
+fn repo(rel: &str) -> String {
+    format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn json(args: &[&str]) -> Value {
+    let (code, out, err) = cli(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}\n{out}"))
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("walkcycle-gait-lab-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// OpenSim's example IK cut to `from..=to` s (the force plates keep 0-2.5 s).
+fn trimmed_ik(dir: &std::path::Path, from: f64, to: f64) -> String {
+    let text =
+        std::fs::read_to_string(repo("data/opensim/subject01/subject01_walk_IK.mot")).unwrap();
+    let (head, body) = text.split_once("endheader\n").unwrap();
+    let mut lines = body.lines();
+    let labels = lines.next().unwrap();
+    let rows: Vec<&str> = lines
+        .filter(|l| {
+            let t: f64 = l.split_whitespace().next().unwrap().parse().unwrap();
+            (from..=to).contains(&t)
+        })
+        .collect();
+    let head: String = head
+        .lines()
+        .map(|l| {
+            if l.starts_with("nRows") {
+                format!("nRows={}\n", rows.len())
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let path = dir.join("trimmed_IK.mot");
+    std::fs::write(
+        &path,
+        format!("{head}endheader\n{labels}\n{}\n", rows.join("\n")),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn force_plates_recorded_longer_than_the_kinematics_make_no_phantom_swing() {
+    let dir = scratch("phantom");
+    let ik = trimmed_ik(&dir, 0.6, 2.0);
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let doc = json(&["swings", "--data", &ik, "--grf", &grf, "--json"]);
+    let swings = doc["swings"].as_array().unwrap();
+    // The left foot off at 2.017 s lies after the last IK sample (2.0 s): no swing.
+    for s in swings {
+        assert!(
+            s["samples"].as_u64().unwrap() > 0,
+            "a swing without samples: {s}"
+        );
+        for key in ["toe_off_s", "heel_strike_s"] {
+            if let Some(t) = s[key].as_f64() {
+                assert!(
+                    (0.6..=2.0).contains(&t),
+                    "{key} outside the kinematics: {s}"
+                );
+            }
+        }
+    }
+    let complete = swings.iter().filter(|s| s["complete"] == true).count();
+    assert_eq!(complete, 2, "{swings:?}");
+    let (_, text, _) = cli(&["swings", "--data", &ik, "--grf", &grf]);
+    assert!(!text.contains("unknown foot"), "{text}");
+    assert!(
+        text.contains("left foot off at 2.0171 s (outside the kinematics, not used)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_suggested_reproduce_command_runs_as_printed_and_gives_the_final_fit() {
+    let t5 = repo("data/thesis/trial05.csv");
+    let (code, text, err) = cli(&[
+        "diagnose",
+        "--data",
+        &t5,
+        "--stepwise",
+        "--max-effects",
+        "1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("final model:"))
+        .unwrap();
+    let cmd = line
+        .split("(reproduce: walkcycle ")
+        .nth(1)
+        .unwrap()
+        .trim_end_matches(')');
+    assert!(cmd.starts_with(&format!("fit --data {t5}")), "{line}");
+    let final_rms: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("final: RMS "))
+        .and_then(|l| l.split_whitespace().next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    let mut args: Vec<&str> = cmd.split_whitespace().collect();
+    args.push("--json");
+    let fit = json(&args);
+    let rms = fit["rms_deg"].as_f64().unwrap();
+    // The text prints three decimals.
+    assert!(
+        (rms - final_rms).abs() <= 6e-4,
+        "{rms} vs {final_rms}: {line}"
+    );
+}
+
+const NORMAL: &str = "data/cycles/normal_cycle.mot";
+const NORMAL_EVENTS: &str =
+    "right.toe_off=62,right.heel_strike=100,left.toe_off=12,left.heel_strike=50";
+
+/// The normal cycle turned to start at `start` % (a cycle file whose first sample is
+/// not a heel strike): the same stride, the record rolled.
+fn rolled_cycle(dir: &std::path::Path, start: usize) -> String {
+    let text = std::fs::read_to_string(repo(NORMAL)).unwrap();
+    let (head, body) = text.split_once("endheader\n").unwrap();
+    let mut lines = body.lines();
+    let labels = lines.next().unwrap();
+    // 0..98 % (the 100 % row is the 0 % row again), rolled, then closed again.
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split('\t').collect()).collect();
+    let one = &rows[..rows.len() - 1];
+    let k = start / 2;
+    let mut out = Vec::new();
+    for i in 0..=one.len() {
+        let src = &one[(k + i) % one.len()];
+        out.push(format!("{}\t{}", 2 * i, src[1..].join("\t")));
+    }
+    let path = dir.join(format!("rolled_{start}.mot"));
+    std::fs::write(
+        &path,
+        format!("{head}endheader\n{labels}\n{}\n", out.join("\n")),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn a_normalised_cycle_with_events_by_hand_gives_its_swings_in_seconds() {
+    let normal = repo(NORMAL);
+    let doc = json(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        NORMAL_EVENTS,
+        "--json",
+    ]);
+    assert_eq!(doc["events"]["source"], "given");
+    let swings = doc["swings"].as_array().unwrap();
+    assert_eq!(swings.len(), 2, "{swings:?}");
+    let right = swings.iter().find(|s| s["leg"] == "right").unwrap();
+    // 62 % and 100 % of a 1.1 s stride.
+    assert!(
+        (right["toe_off_s"].as_f64().unwrap() - 0.682).abs() < 1e-12,
+        "{right}"
+    );
+    assert!(
+        (right["heel_strike_s"].as_f64().unwrap() - 1.1).abs() < 1e-12,
+        "{right}"
+    );
+    assert_eq!(right["complete"], true);
+    // 2 % steps of 22 ms from 0.682 s to 1.1 s: 62 %, ..., 100 %.
+    assert_eq!(right["samples"], 20);
+    assert_eq!(doc["source"]["rate_hz"].as_f64().unwrap().round(), 45.0);
+    // A cadence of 109.09 steps/min is the same stride.
+    let by_cadence = json(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cadence",
+        "109.0909090909",
+        "--events-at",
+        NORMAL_EVENTS,
+        "--json",
+    ]);
+    let t = by_cadence["swings"][1]["heel_strike_s"].as_f64().unwrap();
+    assert!((t - 1.1).abs() < 1e-9, "{t}");
+    // An events file takes the same items, with comments.
+    let dir = scratch("cycle");
+    let events = dir.join("events.txt");
+    std::fs::write(
+        &events,
+        "# Perry's phases\nright.toe_off=62\nright.heel_strike=100\n",
+    )
+    .unwrap();
+    let from_file = json(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-file",
+        &events.display().to_string(),
+        "--json",
+    ]);
+    assert_eq!(from_file["swings"][0]["toe_off_s"], right["toe_off_s"]);
+}
+
+#[test]
+fn a_swing_that_wraps_around_the_cycles_end_is_the_same_swing() {
+    let dir = scratch("wrap");
+    // Start the file at 80 %: the right toe-off is at 82 %, its heel strike at 20 %.
+    let rolled = rolled_cycle(&dir, 80);
+    let wrapped = json(&[
+        "swings",
+        "--data",
+        &rolled,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        "right.toe_off=82,right.heel_strike=20",
+        "--json",
+    ]);
+    let s = &wrapped["swings"][0];
+    assert_eq!(s["complete"], true, "{s}");
+    assert!(
+        (s["heel_strike_s"].as_f64().unwrap() - 1.32).abs() < 1e-12,
+        "{s}"
+    );
+    assert_eq!(s["samples"], 20);
+    // The same samples as the unrolled cycle's swing: the same fit.
+    let fit = |data: &str, events: &str| {
+        json(&[
+            "fit",
+            "--data",
+            data,
+            "--cycle-s",
+            "1.1",
+            "--events-at",
+            events,
+            "--json",
+        ])
+    };
+    let a = fit(&rolled, "right.toe_off=82,right.heel_strike=20");
+    let b = fit(&repo(NORMAL), "right.toe_off=62,right.heel_strike=100");
+    let rms = |d: &Value| d["rows"][0]["summary"]["rms_after_deg"].as_f64().unwrap();
+    assert!(rms(&a).is_finite() && rms(&a) > 0.0, "{a}");
+    assert!(
+        (rms(&a) - rms(&b)).abs() < 1e-6 * rms(&b),
+        "{} vs {}",
+        rms(&a),
+        rms(&b)
+    );
+}
+
+#[test]
+fn a_cycle_is_refused_where_it_cannot_be_one() {
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (code, _, err) = cli(&["swings", "--data", &ik, "--cycle-s", "1.1"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("not one normalised cycle") && err.contains("0-2.5"),
+        "{err}"
+    );
+    let normal = repo(NORMAL);
+    let (code, _, err) = cli(&["swings", "--data", &normal, "--cycle-s", "0.1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--cycle-s 0.1"), "{err}");
+    let (code, _, err) = cli(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        "right.toe_off=140",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("right.toe_off=140") && err.contains("outside"),
+        "{err}"
+    );
+    let (code, _, err) = cli(&[
+        "swings",
+        "--data",
+        &normal,
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        "right.toe_off=62,right.toe_off=70",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("two toe_off"), "{err}");
+}
+
+/// OpenSim's example trial in crouch: both knees 50 deg more flexed, both thighs 25 deg
+/// more (the trunk over the feet).
+fn crouch_ik(dir: &std::path::Path) -> String {
+    let text =
+        std::fs::read_to_string(repo("data/opensim/subject01/subject01_walk_IK.mot")).unwrap();
+    let (head, body) = text.split_once("endheader\n").unwrap();
+    let mut lines = body.lines();
+    let labels: Vec<&str> = lines.next().unwrap().split('\t').collect();
+    let col = |name: &str| labels.iter().position(|l| *l == name).unwrap();
+    let shifts = [
+        (col("knee_angle_r"), -50.0),
+        (col("knee_angle_l"), -50.0),
+        (col("hip_flexion_r"), 25.0),
+        (col("hip_flexion_l"), 25.0),
+    ];
+    let rows: Vec<String> = lines
+        .map(|l| {
+            let mut v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            for (c, d) in shifts {
+                v[c] += d;
+            }
+            v.iter().map(f64::to_string).collect::<Vec<_>>().join("\t")
+        })
+        .collect();
+    let path = dir.join("crouch_IK.mot");
+    std::fs::write(
+        &path,
+        format!(
+            "{head}endheader\n{}\n{}\n",
+            labels.join("\t"),
+            rows.join("\n")
+        ),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn a_crouched_stance_leg_is_said_to_break_the_model_and_a_normal_one_is_not() {
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let normal = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (code, text, err) = cli(&["swings", "--data", &normal, "--grf", &grf]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        !text.contains("warning:"),
+        "normal walking breaks nothing: {text}"
+    );
+    let dir = scratch("crouch");
+    let crouch = crouch_ik(&dir);
+    let doc = json(&["swings", "--data", &crouch, "--grf", &grf, "--json"]);
+    for s in doc["swings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["complete"] == true)
+    {
+        let broken = s["broken_assumptions"].as_array().unwrap();
+        let knee = broken
+            .iter()
+            .find(|b| b["kind"] == "stance_knee_flexed")
+            .unwrap();
+        // The crouch adds 50 deg to a stance knee that flexes ~10 deg on average.
+        let mean = knee["mean_deg"].as_f64().unwrap();
+        assert!((50.0..70.0).contains(&mean), "{knee}");
+        let hip = broken
+            .iter()
+            .find(|b| b["kind"] == "hip_off_circle")
+            .unwrap();
+        // A 60 deg knee with L1/L = 0.42: the hip-ankle distance is 0.87 L.
+        let short = hip["max_shortfall_frac"].as_f64().unwrap();
+        assert!((0.1..0.25).contains(&short), "{hip}");
+    }
+    // A fit of the crouched swing carries the warning in its result.
+    let fit = json(&[
+        "fit", "--data", &crouch, "--grf", &grf, "--swing", "2", "--json",
+    ]);
+    let warnings = fit["rows"][0]["summary"]["data_warnings"]
+        .as_array()
+        .unwrap();
+    assert!(
+        warnings.iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .contains("stance (right) knee is flexed by")),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn the_stance_ankle_torque_is_labelled_and_torques_are_given_per_kilogram() {
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (code, text, err) = cli(&[
+        "inverse-dynamics",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--swing",
+        "2",
+        "--body-mass-kg",
+        "72.6",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        text.contains("body mass of 72.6 kg (--body-mass-kg)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("* the whole body's moment about the stance ankle"),
+        "{text}"
+    );
+    for joint in ["stance ankle*", "swing hip", "swing knee"] {
+        let line = text.lines().find(|l| l.starts_with(joint)).unwrap();
+        let v: Vec<f64> = line[joint.len()..]
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        // peak N m, peak N m/kg: the second is the first over the body mass.
+        assert!((v[0] / 72.6 - v[1]).abs() < 1e-3, "{line}");
+    }
+    let (code, _, err) = cli(&[
+        "inverse-dynamics",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--body-mass-kg",
+        "0",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--body-mass-kg 0"), "{err}");
+}
+
+#[test]
+fn a_trials_report_has_a_page_per_swing_and_one_across_them() {
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let dir = scratch("trial-report");
+    // One swing of the trial: its page.
+    let one = dir.join("one");
+    let (code, out, err) = cli(&[
+        "diagnose",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--swing",
+        "2",
+        "--filtered",
+        "--report",
+        &one.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("swing 2: "), "{out}");
+    let html = std::fs::read_to_string(one.join("index.html")).unwrap();
+    assert!(
+        html.contains("swing 2 (left"),
+        "the page names the swing as the CLI does"
+    );
+    assert!(one.join("fit.svg").exists() && one.join("residuals.svg").exists());
+    // The left leg's swings: a page each and the page across them.
+    let all = dir.join("all");
+    let (code, out, err) = cli(&[
+        "diagnose",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--leg",
+        "l",
+        "--filtered",
+        "--report",
+        &all.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("swing ")).count(),
+        2,
+        "{out}"
+    );
+    let across = std::fs::read_to_string(all.join("index.html")).unwrap();
+    for n in [2, 4] {
+        assert!(
+            across.contains(&format!("<a href=\"swing-{n}/index.html\">{n}</a>")),
+            "{across}"
+        );
+        let page = std::fs::read_to_string(all.join(format!("swing-{n}/index.html"))).unwrap();
+        assert!(page.contains("../index.html"), "each page links back");
+        let svg = std::fs::read_to_string(all.join(format!("swing-{n}/fit.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("<polyline"),
+            "a plot, not an empty file"
+        );
+    }
+    assert!(across.contains("baseline RMS across 2 swings"), "{across}");
+}
