@@ -110,8 +110,8 @@ fn baseline_data_leave_no_remainder_away_from_the_ends() {
     let (s, m) = synthetic(1000.0, Vec::new());
     let kin = Kinematics::of(&m, None).unwrap();
     assert!(
-        kin.knee_lock.is_some(),
-        "the trial-like swing locks its knee"
+        kin.knee_lock.is_some() && kin.knee_lock_held,
+        "the trial-like swing locks its knee and the model's data hold it"
     );
     let r = baseline_torques(&s, &kin);
     let trusted = trusted_samples(&kin);
@@ -285,14 +285,13 @@ fn a_c3d_trial_s_swings_agree_with_its_plugin_gait_moments() {
         let t = s["time_s"].as_array().unwrap();
         assert!(t[0].as_f64().unwrap() > 2.0, "{n}");
         assert_eq!(t[0], s["toe_off_s"]);
-        // Filtered with the trial's samples around it, a swing keeps its ends: only
-        // the samples about the knee-lock cut are left out.
+        // Filtered with the trial's samples around it, a swing keeps its ends; the
+        // measured knee straightens and runs on into hyperextension (it does not hold a
+        // lock), so the record is not cut there and every sample is compared.
+        assert!(s["knee_lock_s"].as_f64().is_some(), "swing {n}");
+        assert_eq!(s["knee_lock_held"], false, "swing {n}");
         let samples = s["plugin_gait"]["knee"]["samples"].as_u64().unwrap() as usize;
-        assert!(
-            samples >= t.len() - 12,
-            "swing {n}: {samples} of {}",
-            t.len()
-        );
+        assert_eq!(samples, t.len(), "swing {n}");
         // After the sign change (internal, extension positive → flexing positive) the
         // knee torques follow Plug-in Gait's: a sign error would make these negative.
         let c = figure(s, "knee", false, "correlation");
@@ -324,7 +323,10 @@ fn a_c3d_trial_s_swings_agree_with_its_plugin_gait_moments() {
     // Realistic segments against point masses, both on the walker scaled to the
     // subject: the segments' knee torque follows Plug-in Gait's more closely on every
     // swing and their hip torque on average, and their shank's inertia gives the knee
-    // torque Plug-in Gait's size (point masses about half of it).
+    // torque Plug-in Gait's size (point masses about half of it). Through the measured
+    // knee's straightening the range includes the terminal-swing braking peak, which
+    // Plug-in Gait's moments (3-D segments, their own filtering) reach less sharply:
+    // 0.95-1.42 of theirs at 6 Hz.
     let point = c3d_swings(&scaled);
     let realistic = c3d_swings(&[&scaled[..], &["--preset", "realistic-segments"]].concat());
     for (p, r) in point.iter().zip(&realistic) {
@@ -342,7 +344,7 @@ fn a_c3d_trial_s_swings_agree_with_its_plugin_gait_moments() {
             figure(r, "knee", true, "amplitude_ratio"),
         );
         assert!(
-            ap < 0.6 && (0.75..1.4).contains(&ar),
+            ap < 0.6 && (0.75..1.5).contains(&ar),
             "swing {n}: knee size {ar} vs {ap}"
         );
     }
@@ -415,6 +417,59 @@ fn a_swing_cut_from_a_trial_is_filtered_through_the_trial_s_samples_around_it() 
     );
     assert!(trusted_samples(&with).iter().all(|&t| t));
     assert!(!trusted_samples(&alone)[0]);
+}
+
+#[test]
+fn a_knee_that_runs_through_straight_is_not_cut_at_the_model_s_lock() {
+    // A measured-like swing at 120 Hz whose knee extends smoothly through straight into
+    // 3° of hyperextension and flexes again: the model's lock is reported where the
+    // knee first straightens, but the data do not hold it, so the record is filtered
+    // through (the same derivatives as a record with no lock at all) and the knee's
+    // torque after the lock stays in the remainder.
+    let rate_hz = 120.0;
+    let n = 48;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 / rate_hz).collect();
+    let sigma: Vec<f64> = t.iter().map(|t| 0.3 * (4.0 * t).sin() - 0.2).collect();
+    // 57° at toe-off, straight at 0.29 s, 3° hyperextended at 0.3 s, 5° flexed at 0.4 s.
+    let flexion_deg = |t: f64| {
+        use std::f64::consts::PI;
+        if t <= 0.3 {
+            27.0 + 30.0 * (PI * t / 0.3).cos()
+        } else {
+            -3.0 + 4.0 * (1.0 - (PI * (t - 0.3) / 0.1).cos())
+        }
+    };
+    let record = |offset_deg: f64| Measurement {
+        path: "swing".into(),
+        time_s: t.clone(),
+        theta_rad: t.iter().map(|t| 0.3 - 0.8 * t).collect(),
+        sigma_rad: sigma.clone(),
+        phi_rad: t
+            .iter()
+            .zip(&sigma)
+            .map(|(t, s)| s - (flexion_deg(*t) + offset_deg).to_radians())
+            .collect(),
+        notes: Vec::new(),
+        surroundings: Surroundings::default(),
+    };
+    let measured = Kinematics::of(&record(0.0), Some(6.0)).unwrap();
+    let lock = measured.knee_lock.expect("the knee straightens");
+    assert!(!measured.knee_lock_held);
+    // The same motion bent by 10° never straightens: its filtered knee is the same
+    // less the offset, sample for sample, because neither record is cut.
+    let bent = Kinematics::of(&record(10.0), Some(6.0)).unwrap();
+    assert_eq!(bent.knee_lock, None);
+    for k in 0..n {
+        let d = (measured.qdd[k] - bent.qdd[k]).amax();
+        assert!(d < 1e-9, "sample {k}: accelerations differ by {d}");
+    }
+    // Only the record's ends are distrusted, as without a lock.
+    assert_eq!(trusted_samples(&measured), trusted_samples(&bent));
+    let model = ModelUnderTest::new(&Model::default(), &[]).unwrap();
+    let r = swing_torques(&measured, &model, Leg::Right).unwrap();
+    assert_eq!(r.knee_lock_s, Some(t[lock]));
+    assert!(r.knee_lock_nm.iter().all(|v| *v == 0.0));
+    assert!(r.remainder_nm.knee[lock + 2].abs() > 0.01);
 }
 
 /// Samples at least `margin_s` from either end of the record and from the knee-lock cut.

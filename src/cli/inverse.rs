@@ -24,7 +24,10 @@ use std::path::PathBuf;
     flexion = sigma - phi; the stance-ankle torque turns theta counter-clockwise), as the \
     C ABI's torque callback. torque = inertia + velocity + gravity is the net joint torque \
     the motion needs; the remainder is what the model's own viscosity (and, once the knee \
-    has locked, the lock) does not supply. A C3D file's Plug-in Gait moments (internal, \
+    has locked, the lock) does not supply. The model's knee locks where the measured knee \
+    first straightens; unless the data then hold the knee straight to the end of the swing \
+    (as on data the model made), the record is not cut there and the knee's torque after \
+    the lock stays in the remainder. A C3D file's Plug-in Gait moments (internal, \
     extension positive, N m/kg) are compared with the net hip and knee torques after the \
     sign change, times the model's body mass, as stored and low-passed by the angles' own \
     filter. A trial's swing is filtered together with up to 1 s of the trial on each side, \
@@ -151,13 +154,17 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>) -> String {
         let number = swing.number.map_or(String::new(), |n| format!("{n} "));
         let _ = writeln!(
             o,
-            "swing {number}({}): {:.3}-{:.3} s, {} samples, {filter}; knee locks {}",
+            "swing {number}({}): {:.3}-{:.3} s, {} samples, {filter}; the model's knee locks {}",
             leg_name(s.leg),
             s.toe_off_s,
             s.heel_strike_s,
             s.time_s.len(),
-            s.knee_lock_s
-                .map_or("never".into(), |t| format!("at {t:.3} s"))
+            match (s.knee_lock_s, s.knee_lock_held) {
+                (None, _) => "never".to_string(),
+                (Some(t), true) => format!("at {t:.3} s (the data hold it)"),
+                (Some(t), false) =>
+                    format!("at {t:.3} s (the data do not hold it: computed through)"),
+            }
         );
         let _ = writeln!(
             o,

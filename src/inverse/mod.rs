@@ -11,13 +11,21 @@
 //! counter-clockwise, rotating the stance leg forward over the foot when walking
 //! towards +x).
 //!
-//! The knee-lock: once the measured knee has straightened (flexion ≤
-//! [`KNEE_LOCK_DEG`]) the model's knee is locked for the rest of the swing and the
-//! lock supplies whatever knee torque the motion needs; from then on the knee's
-//! remainder is zero and its torque goes to [`SwingTorques::knee_lock_nm`]. The
-//! lock is an impact (the velocities jump), which no low-pass filter can follow: the
-//! samples before and after it are filtered and differentiated apart, each with its
-//! own end padding.
+//! The knee-lock is a model event, not a cut in the data. The model's knee locks when
+//! the measured knee first straightens (flexion ≤ [`KNEE_LOCK_DEG`]):
+//! [`Kinematics::knee_lock`], reported as [`SwingTorques::knee_lock_s`]. Whether the
+//! data show that lock decides what follows:
+//! - **Held** ([`Kinematics::knee_lock_held`]): the knee stays straight (within
+//!   ±[`KNEE_HELD_DEG`]) from then to the end of the swing, as on data the model made.
+//!   The lock is then an impact in the data (the velocities jump), which no low-pass
+//!   filter can follow: the samples before and after it are filtered and differentiated
+//!   apart, each with its own end padding, and from the lock on the lock supplies the
+//!   knee torque ([`SwingTorques::knee_lock_nm`]), the knee's remainder is zero.
+//! - **Not held**: a measured knee runs smoothly through straight into a few degrees
+//!   of hyperextension and flexes again before heel strike. The record is filtered and
+//!   differentiated through as measured, and the knee torque after the model's lock
+//!   stays in the remainder: it is what the data ask of the muscles (the hamstrings'
+//!   braking of knee extension in terminal swing), which a cut would erase.
 
 pub mod reference;
 pub mod screen;
@@ -37,6 +45,12 @@ pub const DEFAULT_CUTOFF_HZ: f64 = 6.0;
 
 /// A measured knee flexed by no more than this (degrees) is locked.
 pub const KNEE_LOCK_DEG: f64 = 0.1;
+
+/// The data hold the lock when the knee's flexion stays within this (degrees) of
+/// straight from the lock to the end of the swing. 2.5° is more than four standard
+/// deviations of the flexion noise of angles measured to 0.4° each, and less than the
+/// few degrees of hyperextension and re-flexion of a measured knee.
+pub const KNEE_HELD_DEG: f64 = 2.5;
 
 /// Why inverse dynamics failed.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -74,8 +88,11 @@ pub struct Kinematics {
     pub q: Vec<Vector3<f64>>,
     pub qd: Vec<Vector3<f64>>,
     pub qdd: Vec<Vector3<f64>>,
-    /// The first sample at which the measured knee is locked, if it locks.
+    /// The first sample at which the measured knee is straight: the model's knee-lock.
     pub knee_lock: Option<usize>,
+    /// True when the data hold that lock (the knee stays straight to the end): the
+    /// record was filtered on each side of it and the lock supplies the knee torque.
+    pub knee_lock_held: bool,
     /// The first and last time of the record the filter ran over (s): the swing's own
     /// ends, or beyond them when it came with its trial's surrounding samples.
     pub record_s: [f64; 2],
@@ -95,11 +112,17 @@ impl Kinematics {
         ];
         let n = data.len();
         let lock = KNEE_LOCK_DEG.to_radians();
-        let knee_lock = (0..n).find(|&k| data.sigma_rad[k] - data.phi_rad[k] <= lock);
-        // The lock is an impact (the velocities jump): filter and differentiate each
-        // side of it on its own, unless one side is too short.
+        let flexion = |k: usize| data.sigma_rad[k] - data.phi_rad[k];
+        let knee_lock = (0..n).find(|&k| flexion(k) <= lock);
+        let held = KNEE_HELD_DEG.to_radians();
+        let knee_lock_held = knee_lock.is_some_and(|l| (l..n).all(|k| flexion(k).abs() <= held));
+        // A lock the data hold is an impact (the velocities jump): filter and
+        // differentiate each side of it on its own, unless one side is too short. A lock
+        // the data do not show is no reason to cut them.
         let cuts: Vec<std::ops::Range<usize>> = match knee_lock {
-            Some(l) if l >= MIN_SAMPLES && n - l >= MIN_SAMPLES => vec![0..l, l..n],
+            Some(l) if knee_lock_held && l >= MIN_SAMPLES && n - l >= MIN_SAMPLES => {
+                vec![0..l, l..n]
+            }
             _ => vec![0..n],
         };
         // A swing cut from a trial carries the trial's samples around it: the filter
@@ -144,6 +167,7 @@ impl Kinematics {
             qd: (0..n).map(|k| at(k, |x| &x.rate)).collect(),
             qdd: (0..n).map(|k| at(k, |x| &x.acceleration)).collect(),
             knee_lock,
+            knee_lock_held,
             record_s: [
                 data.time_s[0] - around.before_rad.len() as f64 / rate_hz,
                 data.time_s[n - 1] + around.after_rad.len() as f64 / rate_hz,
@@ -202,10 +226,14 @@ pub struct SwingTorques {
     pub viscosity_nm: JointSeries,
     /// Torques of the model's effects (springs, torques; zero without effects).
     pub effects_nm: JointSeries,
-    /// The knee torque the lock supplies (zero before the knee locks).
+    /// The knee torque the lock supplies: zero before the knee locks, and throughout
+    /// when the data do not hold the lock.
     pub knee_lock_nm: Vec<f64>,
-    /// When the measured knee locks (s, file clock), if it does.
+    /// When the model's knee locks (s, file clock): the measured knee first straight.
     pub knee_lock_s: Option<f64>,
+    /// Whether the data hold that lock (the knee stays straight to the end of the
+    /// swing); if not, the knee torque after it is in the remainder.
+    pub knee_lock_held: bool,
     /// What the model lacks: torque − viscosity − effects − lock.
     pub remainder_nm: JointSeries,
 }
@@ -264,6 +292,7 @@ pub fn swing_torques(
         effects_nm: parts(),
         knee_lock_nm: Vec::with_capacity(n),
         knee_lock_s: kin.knee_lock.map(|k| kin.time_s[k]),
+        knee_lock_held: kin.knee_lock_held,
         remainder_nm: parts(),
     };
     let obs = &model.observation;
@@ -278,7 +307,7 @@ pub fn swing_torques(
             joint_torques(&model.walker.chain, &q, &qd, &qdd).ok_or(InverseError::Singular)?;
         let effects = model.effect_torques(t, &q, &qd);
         let mut remainder = tau.remainder - effects;
-        let locked = kin.knee_lock.is_some_and(|l| k >= l);
+        let locked = kin.knee_lock_held && kin.knee_lock.is_some_and(|l| k >= l);
         out.knee_lock_nm
             .push(if locked { remainder[KNEE] } else { 0.0 });
         if locked {

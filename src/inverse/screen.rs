@@ -32,15 +32,15 @@ pub struct Screened {
 
 /// Samples whose torques the end padding does not spoil: not within [`EDGE_PERIODS`]
 /// cutoff periods of either end of the filtered record (a swing's own ends, or its
-/// trial's samples around it) or of the knee-lock (where the kinematics are cut in
-/// two). Unfiltered kinematics lose two samples at each end.
+/// trial's samples around it) or of a knee-lock the data hold (where the kinematics
+/// are cut in two). Unfiltered kinematics lose two samples at each end.
 pub fn trusted_samples(kin: &Kinematics) -> Vec<bool> {
     let edge_s = match kin.cutoff_hz {
         Some(fc) => EDGE_PERIODS / fc,
         None => 2.5 / kin.rate_hz,
     };
     let mut ends = kin.record_s.to_vec();
-    if let Some(k) = kin.knee_lock {
+    if let Some(k) = kin.knee_lock.filter(|_| kin.knee_lock_held) {
         ends.push(0.5 * (kin.time_s[k] + kin.time_s[k.max(1) - 1]));
     }
     kin.time_s
