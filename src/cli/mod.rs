@@ -11,6 +11,8 @@ mod inverse;
 mod joint;
 mod limit_cycle;
 mod merge;
+mod muscles;
+mod muscles_report;
 mod profile_report;
 mod progress;
 mod report;
@@ -51,6 +53,8 @@ enum Command {
     Diagnose(diagnose::DiagnoseArgs),
     /// The joint torques a measured swing implies under the model (inverse dynamics).
     InverseDynamics(inverse::InverseArgs),
+    /// A trial's EMG envelopes against the active joint torques of its swings.
+    Muscles(muscles::MusclesArgs),
     /// Synthetic measurements from the model with hidden effects and noise (CSV).
     Generate(diagnose::GenerateArgs),
     /// Find toe-off velocities that reach a target configuration at time T (shooting).
@@ -138,6 +142,7 @@ pub fn main() -> i32 {
         Command::Swings(a) => done(swings::run(&a)),
         Command::Demo(a) => done(demo::run(&a)),
         Command::InverseDynamics(a) => done(inverse::run(&a)),
+        Command::Muscles(a) => done(muscles::run(&a)),
         Command::Generate(a) => done(diagnose::run_generate(&a)),
         Command::Shoot(a) => done(fit::run_shoot(&a)),
         Command::LimitCycle(a) => done(limit_cycle::run(&a)),

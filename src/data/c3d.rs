@@ -9,6 +9,7 @@
 //! - FORCE_PLATFORM / ANALOG: type 2 and 4 plates (Fx, Fy, Fz, Mx, My, Mz channels), with
 //!   the analog offset, channel scale and general scale applied by c3dio; see
 //!   [`force_plate`] for the plate frame and the centre of pressure.
+//! - ANALOG channels no force plate uses (EMG): [`super::c3d_analog`].
 //! - Plug-in Gait outputs stored as points: the joint centres `LFEP`/`LFEO`/`LTIO`, the
 //!   angles (`LPelvisAngles`, `LHipAngles`, `LKneeAngles`) and moments (`LHipMoment`, ...);
 //!   see [`super::plugin_gait`].
@@ -264,6 +265,7 @@ fn build_trial(
     let events = gait_events(bytes, &path, &mut notes)?;
     let force_plates = force_plates(c3d, &plane, time_s[0], metres_per_unit, &mut notes);
     let reference_moments = pig.moments(&points);
+    let analog = super::c3d_analog::analog_channels(c3d, bytes, time_s[0]);
 
     Ok(Trial {
         path,
@@ -275,6 +277,7 @@ fn build_trial(
         events,
         force_plates,
         reference_moments,
+        analog,
         subject: SubjectSegments::of(segments),
         notes,
     })

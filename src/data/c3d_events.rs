@@ -41,8 +41,80 @@ struct Record<'a> {
     data: &'a [u8],
 }
 
+/// The parameter section: the processor, the groups by id and the parameters.
+struct Section<'a> {
+    processor: Processor,
+    start: usize,
+    groups: HashMap<i8, String>,
+    params: Vec<(i8, String, Record<'a>)>,
+}
+
+impl<'a> Section<'a> {
+    /// The parameter `group:name`, if the file has it.
+    fn find(&self, group: &str, name: &str) -> Option<&Record<'a>> {
+        let id = self.groups.iter().find(|(_, n)| *n == group)?.0;
+        self.params
+            .iter()
+            .find(|(i, n, _)| i == id && n == name)
+            .map(|(_, _, r)| r)
+    }
+}
+
+/// A character parameter as one trimmed string per entry (empty when the file has no
+/// such parameter or it is not made of characters): e.g. Vicon's `EMG:SIDE`.
+pub fn read_string_parameter(
+    bytes: &[u8],
+    group: &str,
+    name: &str,
+) -> Result<Vec<String>, ParameterRecordError> {
+    let section = parameter_section(bytes)?;
+    Ok(section.find(group, name).map(strings).unwrap_or_default())
+}
+
+fn strings(r: &Record) -> Vec<String> {
+    if r.kind != -1 || r.dims.is_empty() {
+        return Vec::new();
+    }
+    let width = r.dims[0].max(1);
+    r.data
+        .chunks(width)
+        .map(|c| String::from_utf8_lossy(c).trim().to_string())
+        .collect()
+}
+
 /// Read the EVENT group from a whole C3D file's bytes.
 pub fn read_event_parameters(bytes: &[u8]) -> Result<EventParameters, ParameterRecordError> {
+    let section = parameter_section(bytes)?;
+    let (processor, start) = (section.processor, section.start);
+    let err = |offset, what| ParameterRecordError { offset, what };
+    let find = |name: &str| section.find("EVENT", name);
+    let float = |b: &[u8]| -> f64 {
+        let b: [u8; 4] = b.try_into().expect("chunks of 4");
+        match processor {
+            Processor::Intel => f32::from_le_bytes(b) as f64,
+            Processor::Mips => f32::from_be_bytes(b) as f64,
+            // DEC F-floating: the 16-bit halves swapped, exponent bias 128 not 127.
+            Processor::Dec => f32::from_le_bytes([b[2], b[3], b[0], b[1]]) as f64 / 4.0,
+        }
+    };
+    let times_s = match find("TIMES") {
+        Some(r) if r.kind == 4 && r.dims.first() == Some(&2) => r
+            .data
+            .chunks_exact(8)
+            .map(|mt| float(&mt[0..4]) * 60.0 + float(&mt[4..8]))
+            .collect(),
+        Some(_) => return Err(err(start, "EVENT:TIMES is not a 2×N array of floats")),
+        None => Vec::new(),
+    };
+    Ok(EventParameters {
+        labels: find("LABELS").map(strings).unwrap_or_default(),
+        contexts: find("CONTEXTS").map(strings).unwrap_or_default(),
+        times_s,
+    })
+}
+
+/// Walk the parameter records of a whole C3D file's bytes.
+fn parameter_section(bytes: &[u8]) -> Result<Section<'_>, ParameterRecordError> {
     let err = |offset, what| ParameterRecordError { offset, what };
     let start = match bytes.first() {
         Some(&b) if b >= 1 => (b as usize - 1) * 512,
@@ -105,47 +177,10 @@ pub fn read_event_parameters(bytes: &[u8]) -> Result<EventParameters, ParameterR
         at = offset_at + next as usize;
     }
 
-    let event_id = groups
-        .iter()
-        .find(|(_, n)| *n == "EVENT")
-        .map(|(id, _)| *id);
-    let find = |name: &str| {
-        params
-            .iter()
-            .find(|(id, n, _)| Some(*id) == event_id && n == name)
-            .map(|(_, _, r)| r)
-    };
-    let strings = |r: &Record| -> Vec<String> {
-        if r.kind != -1 || r.dims.is_empty() {
-            return Vec::new();
-        }
-        let width = r.dims[0].max(1);
-        r.data
-            .chunks(width)
-            .map(|c| String::from_utf8_lossy(c).trim().to_string())
-            .collect()
-    };
-    let float = |b: &[u8]| -> f64 {
-        let b: [u8; 4] = b.try_into().expect("chunks of 4");
-        match processor {
-            Processor::Intel => f32::from_le_bytes(b) as f64,
-            Processor::Mips => f32::from_be_bytes(b) as f64,
-            // DEC F-floating: the 16-bit halves swapped, exponent bias 128 not 127.
-            Processor::Dec => f32::from_le_bytes([b[2], b[3], b[0], b[1]]) as f64 / 4.0,
-        }
-    };
-    let times_s = match find("TIMES") {
-        Some(r) if r.kind == 4 && r.dims.first() == Some(&2) => r
-            .data
-            .chunks_exact(8)
-            .map(|mt| float(&mt[0..4]) * 60.0 + float(&mt[4..8]))
-            .collect(),
-        Some(_) => return Err(err(start, "EVENT:TIMES is not a 2×N array of floats")),
-        None => Vec::new(),
-    };
-    Ok(EventParameters {
-        labels: find("LABELS").map(strings).unwrap_or_default(),
-        contexts: find("CONTEXTS").map(strings).unwrap_or_default(),
-        times_s,
+    Ok(Section {
+        processor,
+        start,
+        groups,
+        params,
     })
 }

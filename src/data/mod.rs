@@ -23,9 +23,11 @@
 //! added weights of each trial in `data/thesis/trials.toml` ([`parse_trials_toml`]).
 
 mod c3d;
+mod c3d_analog;
 mod c3d_events;
 mod csv;
 mod dispatch;
+pub mod emg;
 mod error;
 pub mod events;
 mod markers;

@@ -388,6 +388,7 @@ pub fn coordinates_trial(
         events: Vec::new(),
         force_plates: Vec::new(),
         reference_moments: None,
+        analog: Vec::new(),
         subject: None,
         notes: all_notes,
     })

@@ -130,6 +130,7 @@ pub fn trial_from_trc(
         events: Vec::new(),
         force_plates: Vec::new(),
         reference_moments: None,
+        analog: Vec::new(),
         subject: SubjectSegments::of(segments),
         notes: vec![
             format!(

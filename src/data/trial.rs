@@ -126,6 +126,9 @@ pub struct Trial {
     pub force_plates: Vec<ForcePlate>,
     /// Joint moments another tool stored in the file, per leg, if any.
     pub reference_moments: Option<[ReferenceMoments; 2]>,
+    /// Analog channels besides the force plates' (EMG), on the trial's clock; a C3D
+    /// file's ANALOG group, or an EMG table read with the trial.
+    pub analog: Vec<super::emg::AnalogChannel>,
     /// The subject's segments as the joint centres measure them (trials from markers).
     pub subject: Option<SubjectSegments>,
     /// What the reader did that is worth knowing but not an error.

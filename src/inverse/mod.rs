@@ -27,6 +27,7 @@
 //!   stays in the remainder: it is what the data ask of the muscles (the hamstrings'
 //!   braking of knee extension in terminal swing), which a cut would erase.
 
+pub mod muscles;
 pub mod reference;
 pub mod screen;
 

@@ -167,7 +167,7 @@ pub struct InverseSwing {
     pub reference: Option<ReferenceAgreement>,
 }
 
-fn inverse_error(e: InverseError) -> RequestError {
+pub(super) fn inverse_error(e: InverseError) -> RequestError {
     match e {
         InverseError::Signal { .. } | InverseError::Channel { .. } => RequestError::data(e),
         _ => RequestError::new(RequestErrorKind::Fit, e),
@@ -175,7 +175,7 @@ fn inverse_error(e: InverseError) -> RequestError {
 }
 
 /// One measured swing's inverse dynamics.
-fn one_swing(
+pub(super) fn one_swing(
     m: &Measurement,
     model: &ModelUnderTest,
     cutoff_hz: Option<f64>,

@@ -21,6 +21,8 @@
 
 use thiserror::Error;
 
+pub mod emg;
+
 /// The fewest samples a signal may have.
 pub const MIN_SAMPLES: usize = 4;
 
@@ -172,6 +174,19 @@ impl Butterworth2 {
                 2.0 * (k * k - 1.0) * norm,
                 (1.0 - s2 * k + k * k) * norm,
             ],
+        })
+    }
+
+    /// The digital high-pass of cutoff `cutoff_hz` at `rate_hz` (the same bilinear
+    /// transform; scipy's `butter(2, fc / (fs / 2), "highpass")`).
+    pub fn high_pass(cutoff_hz: f64, rate_hz: f64) -> Result<Self, SignalError> {
+        let low = Self::low_pass(cutoff_hz, rate_hz)?;
+        let k = (std::f64::consts::PI * cutoff_hz / rate_hz).tan();
+        // Same poles; the numerator k² (1 + 2z⁻¹ + z⁻²) becomes (1 − 2z⁻¹ + z⁻²).
+        let b0 = low.b[0] / (k * k);
+        Ok(Self {
+            b: [b0, -2.0 * b0, b0],
+            a: low.a,
         })
     }
 

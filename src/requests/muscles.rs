@@ -1,0 +1,300 @@
+//! Muscles against torques as a request: a trial's EMG channels processed into
+//! envelopes, each complete swing's inverse dynamics, and every channel's envelope
+//! against the active torque of each joint action its muscle produces — the document
+//! `walkcycle muscles --json` prints (schema walkcycle.muscles/1, docs/muscles.schema.json).
+
+use super::RequestError;
+use super::inverse::{inverse_error, one_swing};
+use crate::config::ModelConfig;
+use crate::data::emg::{AnalogChannel, Assignment, Unused, assign, parse_emg_map, read_emg_table};
+use crate::data::swings::{complete_swings, swing_measurement};
+use crate::data::{TrialOptions, read_swings};
+use crate::inverse::muscles::{
+    AcrossSwings, Action, Comparison, DelaySearch, across, actions_of, compare,
+};
+use crate::inverse::{ModelUnderTest, SwingTorques};
+use crate::model::walker::Leg;
+use crate::signal::emg::{EmgSettings, Envelope, envelope};
+use serde::Serialize;
+use serde_json::{Value, json};
+use std::path::PathBuf;
+
+/// Muscles against torques: the model, the trial, its EMG, the processing.
+#[derive(Debug, Clone)]
+pub struct MusclesRequest {
+    pub model: ModelConfig,
+    /// A whole trial (.c3d with its ANALOG EMG, or any trial with `emg_table`).
+    pub data: PathBuf,
+    /// `left.hip_flexors=EMG11,...`; None: from the file's labels and descriptions.
+    pub emg_map: Option<String>,
+    /// An EMG table (CSV or Storage) on the trial's clock, instead of the trial's own
+    /// analog channels.
+    pub emg_table: Option<PathBuf>,
+    pub settings: EmgSettings,
+    pub search: DelaySearch,
+    /// Kinematics low-pass (Hz) for the inverse dynamics.
+    pub cutoff_hz: Option<f64>,
+    pub legs: Vec<Leg>,
+    pub trial: TrialOptions,
+}
+
+impl MusclesRequest {
+    pub fn new(model: ModelConfig, data: PathBuf) -> Self {
+        Self {
+            model,
+            data,
+            emg_map: None,
+            emg_table: None,
+            settings: EmgSettings::default(),
+            search: DelaySearch::default(),
+            cutoff_hz: Some(crate::inverse::DEFAULT_CUTOFF_HZ),
+            legs: vec![Leg::Left, Leg::Right],
+            trial: TrialOptions::default(),
+        }
+    }
+}
+
+/// A channel that was assigned but cannot be used (flat, saturated, too slow).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelProblem {
+    pub channel: String,
+    pub message: String,
+}
+
+/// One comparison of one swing.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SwingComparison {
+    pub joint: &'static str,
+    pub direction: &'static str,
+    pub muscle: crate::data::emg::Muscle,
+    pub channel: String,
+    #[serde(flatten)]
+    pub result: Comparison,
+    #[serde(skip)]
+    pub action: Action,
+}
+
+/// One swing's comparisons, with what the report pages draw.
+#[derive(Debug, Clone)]
+pub struct MuscleSwing {
+    pub number: usize,
+    pub torques: SwingTorques,
+    pub trusted: Vec<bool>,
+    pub comparisons: Vec<SwingComparison>,
+    /// Comparisons that could not be made (a channel shorter than the swing).
+    pub problems: Vec<ChannelProblem>,
+}
+
+/// Everything behind the document: the envelopes and swings for the report pages.
+#[derive(Debug, Clone)]
+pub struct MusclesOutcome {
+    pub assignments: Vec<Assignment>,
+    /// One per assignment whose channel could be processed.
+    pub envelopes: Vec<(Assignment, Envelope)>,
+    pub swings: Vec<MuscleSwing>,
+    pub across: Vec<AcrossSwings>,
+    /// Assigned channels that could not be processed.
+    pub problems: Vec<ChannelProblem>,
+}
+
+fn emg_error(e: impl std::fmt::Display) -> RequestError {
+    RequestError::option("emg", e)
+}
+
+/// Run a muscles request.
+pub fn run_muscles(req: &MusclesRequest) -> Result<(Value, MusclesOutcome), RequestError> {
+    req.settings
+        .validate()
+        .map_err(|e| RequestError::invalid(e))?;
+    let cut = read_swings(&req.data, &req.trial).map_err(RequestError::data)?;
+    let table: Vec<AnalogChannel>;
+    let channels: &[AnalogChannel] = match &req.emg_table {
+        Some(p) => {
+            table = read_emg_table(p).map_err(|e| RequestError::option("emg_table", e))?;
+            &table
+        }
+        None => &cut.trial.analog,
+    };
+    let map = req
+        .emg_map
+        .as_deref()
+        .map(parse_emg_map)
+        .transpose()
+        .map_err(emg_error)?;
+    let (assignments, unused) = assign(channels, map.as_deref()).map_err(emg_error)?;
+    if assignments.is_empty() {
+        return Err(emg_error(format!(
+            "no channel names a muscle of the vocabulary ({}); name them with --emg",
+            unused
+                .iter()
+                .map(|u| u.channel.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    let mut envelopes = Vec::new();
+    let mut problems = Vec::new();
+    for a in &assignments {
+        match envelope(&channels[a.index], &req.settings) {
+            Ok(e) => envelopes.push((a.clone(), e)),
+            Err(e) => problems.push(ChannelProblem {
+                channel: a.channel.clone(),
+                message: e.to_string(),
+            }),
+        }
+    }
+    if envelopes.is_empty() {
+        let all: Vec<String> = problems.iter().map(|p| p.message.clone()).collect();
+        return Err(RequestError::data(all.join("; ")));
+    }
+
+    let under = req.model.model();
+    let effects = req.model.active_effects(|p| p.off);
+    let model = ModelUnderTest::new(&under, &effects).map_err(inverse_error)?;
+    let chosen = complete_swings(&cut.trial, &cut.swings, &req.legs, cut.events.source)
+        .map_err(RequestError::data)?;
+    let mut swings = Vec::new();
+    for s in chosen {
+        let m = swing_measurement(&cut.trial, s).map_err(RequestError::data)?;
+        let (torques, trusted) = one_swing(&m, &model, req.cutoff_hz, s.leg)?;
+        let span = [torques.toe_off_s, torques.heel_strike_s];
+        let mut comparisons = Vec::new();
+        let mut swing_problems = Vec::new();
+        for (a, env) in envelopes.iter().filter(|(a, _)| a.leg == s.leg) {
+            for action in actions_of(a.muscle) {
+                let sign = action.sign();
+                let directed: Vec<f64> = torques
+                    .remainder_nm
+                    .joint(action.joint())
+                    .iter()
+                    .map(|v| sign * v)
+                    .collect();
+                match compare(&torques.time_s, &directed, &trusted, span, env, &req.search) {
+                    Ok(result) => comparisons.push(SwingComparison {
+                        joint: action.joint_name(),
+                        direction: action.direction(),
+                        muscle: a.muscle,
+                        channel: a.channel.clone(),
+                        result,
+                        action,
+                    }),
+                    Err(e) => swing_problems.push(ChannelProblem {
+                        channel: a.channel.clone(),
+                        message: e.to_string(),
+                    }),
+                }
+            }
+        }
+        swing_problems.dedup();
+        swings.push(MuscleSwing {
+            number: s.number,
+            torques,
+            trusted,
+            comparisons,
+            problems: swing_problems,
+        });
+    }
+    let mut keys: Vec<(Action, crate::data::emg::Muscle)> = swings
+        .iter()
+        .flat_map(|s| s.comparisons.iter().map(|c| (c.action, c.muscle)))
+        .collect();
+    keys.sort();
+    keys.dedup();
+    let across_swings: Vec<AcrossSwings> = keys
+        .into_iter()
+        .filter_map(|(action, muscle)| {
+            let c: Vec<&Comparison> = swings
+                .iter()
+                .flat_map(|s| s.comparisons.iter())
+                .filter(|c| c.action == action && c.muscle == muscle)
+                .map(|c| &c.result)
+                .collect();
+            across(action, muscle, &c)
+        })
+        .collect();
+    let doc = document(
+        req,
+        &cut.trial.path,
+        channels,
+        &assignments,
+        &unused,
+        &problems,
+        &swings,
+        &across_swings,
+    );
+    Ok((
+        doc,
+        MusclesOutcome {
+            assignments,
+            envelopes,
+            swings,
+            across: across_swings,
+            problems,
+        },
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn document(
+    req: &MusclesRequest,
+    path: &str,
+    channels: &[AnalogChannel],
+    assignments: &[Assignment],
+    unused: &[Unused],
+    problems: &[ChannelProblem],
+    swings: &[MuscleSwing],
+    across_swings: &[AcrossSwings],
+) -> Value {
+    let used: Vec<Value> = assignments
+        .iter()
+        .map(|a| {
+            let c = &channels[a.index];
+            let mut v = json!(a);
+            v["unit"] = json!(c.unit);
+            v["rate_hz"] = json!(c.rate_hz);
+            v["description"] = json!(c.description);
+            v["problem"] = json!(
+                problems
+                    .iter()
+                    .find(|p| p.channel == a.channel)
+                    .map(|p| p.message.clone())
+            );
+            v
+        })
+        .collect();
+    let swing_docs: Vec<Value> = swings
+        .iter()
+        .map(|s| {
+            json!({
+                "number": s.number,
+                "leg": s.torques.leg,
+                "toe_off_s": s.torques.toe_off_s,
+                "heel_strike_s": s.torques.heel_strike_s,
+                "comparisons": s.comparisons,
+                "problems": s.problems,
+            })
+        })
+        .collect();
+    json!({
+        "schema": "walkcycle.muscles/1",
+        "data": {
+            "path": path,
+            "emg_table": req.emg_table.as_ref().map(|p| p.display().to_string()),
+        },
+        "processing": {
+            "band_hz": req.settings.band_hz,
+            "envelope_hz": req.settings.envelope_hz,
+            "rectification": "full-wave",
+            "normalisation": "peak of the channel's envelope over the whole record",
+            "onset_fraction": req.settings.onset_fraction,
+            "onset_rule": "the run of samples around the swing's peak above min + fraction x (peak - min)",
+            "max_delay_s": req.search.max_delay_s,
+            "delay_step_s": req.search.step_s,
+            "kinematics_cutoff_hz": req.cutoff_hz,
+        },
+        "torque": "inverse-dynamics remainder (net torque less what the passive model supplies), N m, signed positive in the action's direction",
+        "channels": {"used": used, "unused": unused},
+        "swings": swing_docs,
+        "across_swings": across_swings,
+    })
+}
