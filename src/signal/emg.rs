@@ -52,7 +52,7 @@ impl Default for EmgSettings {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum EmgError {
     #[error(
-        "EMG channel {channel}: sampled at {rate_hz} Hz; EMG needs at least {MIN_EMG_RATE_HZ} Hz"
+        "EMG channel {channel}: sampled at {rate_hz:.0} Hz; EMG needs at least {MIN_EMG_RATE_HZ} Hz"
     )]
     RateTooLow { channel: String, rate_hz: f64 },
     #[error("EMG channel {channel}: flat (every sample is {value} {unit}): no signal")]

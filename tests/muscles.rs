@@ -1,0 +1,339 @@
+//! Muscles against torques: on the shared Vicon trial the hip flexors' envelope leads
+//! the hip's active flexion torque of every swing; a synthetic envelope whose torque
+//! follows it through activation dynamics and a known delay gives the delay back; bad
+//! channels and mappings are refused by name.
+
+mod common;
+
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use walkcycle::data::emg::AnalogChannel;
+use walkcycle::inverse::muscles::{DelaySearch, compare};
+use walkcycle::signal::emg::{EmgSettings, envelope};
+
+fn repo(path: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(path)
+        .display()
+        .to_string()
+}
+
+fn vicon() -> String {
+    repo("data/c3d/Vicon_analysis.c3d")
+}
+
+fn schema() -> jsonschema::Validator {
+    let text = std::fs::read_to_string(repo("docs/muscles.schema.json")).unwrap();
+    jsonschema::draft202012::new(&serde_json::from_str(&text).unwrap()).unwrap()
+}
+
+fn document(args: &[&str]) -> Value {
+    let (code, stdout, stderr) = common::cli(args);
+    assert_eq!(code, 0, "{stderr}");
+    let v: Value = serde_json::from_str(&stdout).unwrap();
+    let errors: Vec<String> = schema().iter_errors(&v).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "{errors:?}");
+    v
+}
+
+/// The comparisons of `joint` `direction` against `muscle` in every swing.
+fn comparisons<'a>(doc: &'a Value, joint: &str, direction: &str, muscle: &str) -> Vec<&'a Value> {
+    doc["swings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|s| s["comparisons"].as_array().unwrap())
+        .filter(|c| c["joint"] == joint && c["direction"] == direction && c["muscle"] == muscle)
+        .collect()
+}
+
+#[test]
+fn on_the_vicon_trial_the_hip_flexors_lead_the_hip_s_active_flexion_torque() {
+    // The walker scaled to the subject's segments (`walkcycle swings` prints the flags).
+    let dir = std::env::temp_dir().join(format!("wc-muscles-{}", std::process::id()));
+    let report = dir.display().to_string();
+    let doc = document(&[
+        "muscles",
+        "--data",
+        &vicon(),
+        "--param",
+        "L=0.862",
+        "--param",
+        "L1_frac=0.482",
+        "--json",
+        "--report",
+        &report,
+    ]);
+    // EMG1-12 from their descriptions and Vicon's EMG:SIDE; 13-16 unnamed.
+    let used = doc["channels"]["used"].as_array().unwrap();
+    assert_eq!(used.len(), 12);
+    assert!(used.iter().all(|c| c["by"] == "file_side"));
+    let hf: Vec<(&str, &str)> = used
+        .iter()
+        .filter(|c| c["muscle"] == "hip_flexors")
+        .map(|c| (c["channel"].as_str().unwrap(), c["leg"].as_str().unwrap()))
+        .collect();
+    assert_eq!(hf, [("EMG11", "left"), ("EMG12", "right")]);
+    assert_eq!(doc["channels"]["unused"].as_array().unwrap().len(), 4);
+    // Every complete swing of both legs.
+    let swings = doc["swings"].as_array().unwrap();
+    assert_eq!(swings.len(), 5);
+    let hip = comparisons(&doc, "hip", "flexion", "hip_flexors");
+    assert_eq!(hip.len(), 5);
+    let mut r: Vec<f64> = Vec::new();
+    for c in &hip {
+        let (rc, d) = (c["r"].as_f64().unwrap(), c["delay_s"].as_f64().unwrap());
+        eprintln!(
+            "hip flexion vs {}: r {rc:.3} at {:.0} ms",
+            c["channel"],
+            d * 1e3
+        );
+        assert!(rc >= 0.6, "{c}");
+        assert!((0.020..=0.150).contains(&d), "{c}");
+        // The delay matters: without it the envelope follows the torque less well.
+        assert!(c["r_at_zero_delay"].as_f64().unwrap() < rc);
+        // The hip flexors fire in the first part of the swing.
+        assert!(c["envelope"]["peak_pct"].as_f64().unwrap() < 25.0, "{c}");
+        r.push(rc);
+    }
+    r.sort_by(f64::total_cmp);
+    assert!(r[2] >= 0.75, "median r {}", r[2]);
+    // Knee against hamstrings is reported for every swing (no threshold; docs/muscles.md).
+    assert_eq!(comparisons(&doc, "knee", "flexion", "hamstrings").len(), 5);
+    let across = doc["across_swings"].as_array().unwrap();
+    let hip_across = across
+        .iter()
+        .find(|x| x["joint"] == "hip" && x["muscle"] == "hip_flexors")
+        .unwrap();
+    assert_eq!(hip_across["comparisons"], 5);
+    assert!((hip_across["r_median"].as_f64().unwrap() - r[2]).abs() < 1e-12);
+    // The report: the across-swing average and one plot per swing and comparison.
+    let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(index.contains("across0.svg") && index.contains("swing3_0.svg"));
+    let svg = std::fs::read_to_string(dir.join("swing3_0.svg")).unwrap();
+    assert!(svg.contains("active torque [N m]") && svg.contains("envelope"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A deterministic white noise in [−1, 1] (a linear congruential generator).
+fn noise(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        })
+        .collect()
+}
+
+#[test]
+fn a_known_delay_comes_back_from_raw_emg_through_activation_dynamics() {
+    // Excitation: a burst at 0.10 s after toe-off (width 50 ms) on a low floor. Raw EMG:
+    // white noise modulated by it, 1800 Hz. The torque of a 0.4 s swing (120 Hz) is
+    // the activation — first-order dynamics, time constant 10 ms — of the excitation
+    // delayed by 60 ms, times 20 N m. A first-order lag adds its time constant to the
+    // delay a correlation sees, so the delay the muscle shows is 60 + 10 ms.
+    let (rate, delay_s, tau_s) = (1800.0, 0.060, 0.010);
+    let excitation = |t: f64| 0.05 + (-((t - 0.10) / 0.05f64).powi(2)).exp();
+    let start_s = -1.0;
+    let n = (2.4 * rate) as usize;
+    let raw: Vec<f64> = noise(n, 7)
+        .iter()
+        .enumerate()
+        .map(|(k, w)| excitation(start_s + k as f64 / rate) * w)
+        .collect();
+    let channel = AnalogChannel {
+        label: "EMG_SYN".into(),
+        description: "Hip Flexors".into(),
+        unit: "V".into(),
+        rate_hz: rate,
+        start_s,
+        values: raw,
+        side: None,
+    };
+    let env = envelope(&channel, &EmgSettings::default()).unwrap();
+    // Activation by forward Euler at 10 kHz from rest.
+    let dt = 1e-4;
+    let mut a = 0.05;
+    let mut activation = Vec::new();
+    let mut t = -0.5;
+    while t <= 0.41 {
+        a += dt * (excitation(t - delay_s) - a) / tau_s;
+        activation.push((t, a));
+        t += dt;
+    }
+    let time_s: Vec<f64> = (0..48).map(|k| k as f64 / 120.0).collect();
+    let torque: Vec<f64> = time_s
+        .iter()
+        .map(|t| {
+            let i = activation.iter().position(|(s, _)| s >= t).unwrap();
+            20.0 * activation[i].1
+        })
+        .collect();
+    let trusted = vec![true; time_s.len()];
+    let c = compare(
+        &time_s,
+        &torque,
+        &trusted,
+        [0.0, time_s[47]],
+        &env,
+        &DelaySearch::default(),
+    )
+    .unwrap();
+    eprintln!("recovered delay {:.1} ms, r {:.4}", c.delay_s * 1e3, c.r);
+    assert!((c.delay_s - (delay_s + tau_s)).abs() <= 0.010, "{c:?}");
+    assert!(c.r >= 0.95, "{c:?}");
+    // Without the delay the match is visibly worse.
+    assert!(c.r_at_zero_delay < c.r - 0.05, "{c:?}");
+}
+
+/// An EMG table on the Vicon trial's clock: `columns` of (name, value at time t).
+fn table(
+    dir: &Path,
+    name: &str,
+    rate: f64,
+    span: [f64; 2],
+    columns: &[(&str, &dyn Fn(usize, f64) -> f64)],
+) -> PathBuf {
+    let mut s = String::from("time");
+    for (c, _) in columns {
+        let _ = write!(s, ",{c} [V]");
+    }
+    s.push('\n');
+    let n = ((span[1] - span[0]) * rate) as usize;
+    for k in 0..n {
+        let t = span[0] + k as f64 / rate;
+        let _ = write!(s, "{t:.6}");
+        for (_, f) in columns {
+            let _ = write!(s, ",{:.6}", f(k, t));
+        }
+        s.push('\n');
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+#[test]
+fn bad_channels_and_mappings_are_refused_by_name() {
+    let trial = vicon();
+    // A mapping naming a channel the file lacks lists the channels it has.
+    let (code, _, stderr) = common::cli(&[
+        "muscles",
+        "--data",
+        &trial,
+        "--emg",
+        "left.hip_flexors=EMG99",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        stderr.contains("'EMG99' does not exist")
+            && stderr.contains("EMG1, EMG2")
+            && stderr.contains("EMG16"),
+        "{stderr}"
+    );
+    let dir = std::env::temp_dir().join(format!("wc-muscles-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let w = noise(6000, 3);
+    let live = |k: usize, _t: f64| w[k % w.len()] * 0.1;
+    let flat = |_k: usize, _t: f64| 0.25;
+    let clipped = |k: usize, _t: f64| (w[k % w.len()] * 3.0).clamp(-1.0, 1.0);
+    // Flat and saturated channels are named; the good one is still compared.
+    let path = table(
+        &dir,
+        "bad.csv",
+        1000.0,
+        [0.0, 5.5],
+        &[
+            ("L_Hip_Flexors", &live),
+            ("R_Hip_Flexors", &flat),
+            ("L_Hamstrings", &clipped),
+        ],
+    );
+    let doc = document(&[
+        "muscles",
+        "--data",
+        &trial,
+        "--emg-table",
+        path.to_str().unwrap(),
+        "--json",
+    ]);
+    let used = doc["channels"]["used"].as_array().unwrap();
+    let problem = |name: &str| {
+        used.iter().find(|c| c["channel"] == name).unwrap()["problem"]
+            .as_str()
+            .unwrap_or("")
+            .to_string()
+    };
+    assert!(
+        problem("R_Hip_Flexors").contains("R_Hip_Flexors: flat"),
+        "{}",
+        problem("R_Hip_Flexors")
+    );
+    assert!(
+        problem("L_Hamstrings").contains("L_Hamstrings: saturated"),
+        "{}",
+        problem("L_Hamstrings")
+    );
+    assert_eq!(problem("L_Hip_Flexors"), "");
+    assert_eq!(comparisons(&doc, "hip", "flexion", "hip_flexors").len(), 2);
+    // A channel that ends before a swing does: that swing says so, the earlier one runs.
+    let path = table(
+        &dir,
+        "short.csv",
+        1000.0,
+        [0.0, 3.0],
+        &[("L_Hip_Flexors", &live)],
+    );
+    let doc = document(&[
+        "muscles",
+        "--data",
+        &trial,
+        "--emg-table",
+        path.to_str().unwrap(),
+        "--json",
+    ]);
+    let swings = doc["swings"].as_array().unwrap();
+    let left: Vec<&Value> = swings.iter().filter(|s| s["leg"] == "left").collect();
+    let messages = |s: &Value| {
+        s["problems"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["message"].as_str().unwrap().to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(left.len(), 2);
+    for s in &left {
+        let m = messages(s);
+        assert!(
+            m.iter()
+                .any(|m| m.contains("L_Hip_Flexors") && m.contains("shorter than the swing")),
+            "{m:?}"
+        );
+    }
+    // Too slow a rate for EMG.
+    let path = table(
+        &dir,
+        "slow.csv",
+        400.0,
+        [0.0, 5.5],
+        &[("L_Hip_Flexors", &live)],
+    );
+    let (code, _, stderr) = common::cli(&[
+        "muscles",
+        "--data",
+        &trial,
+        "--emg-table",
+        path.to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        stderr.contains("L_Hip_Flexors") && stderr.contains("400 Hz") && stderr.contains("500 Hz"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
