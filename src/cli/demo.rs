@@ -166,7 +166,8 @@ pub fn run(a: &DemoArgs) -> Result<(), String> {
     real_trial(&a.report)?;
     plugin_gait_trial(&a.report)?;
     println!(
-        "\nreport: {}/diagnosis/index.html, {}/fit/index.html, {}/trial/index.html and {}/inverse/index.html",
+        "\nreport: {}/diagnosis/index.html, {}/fit/index.html, {}/trial/index.html, {}/inverse/index.html and {}/muscles/index.html",
+        a.report.display(),
         a.report.display(),
         a.report.display(),
         a.report.display(),
@@ -293,7 +294,8 @@ fn plugin_gait_trial(report_dir: &std::path::Path) -> Result<(), String> {
     let path = std::env::temp_dir().join(format!("walkcycle-demo-{}.c3d", std::process::id()));
     std::fs::write(&path, VICON_C3D)
         .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    let compared = compare_with_plugin_gait(&path, report_dir);
+    let compared = compare_with_plugin_gait(&path, report_dir)
+        .and_then(|()| super::muscles::demo_step(&path, &report_dir.join("muscles")));
     let _ = std::fs::remove_file(&path);
     compared
 }

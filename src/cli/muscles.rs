@@ -182,3 +182,53 @@ pub fn summary(out: &MusclesOutcome) -> String {
     }
     o
 }
+
+/// The demo's step 7: the sample's EMG against its swings' active torques, on the
+/// walker scaled to the subject's joint centres.
+pub fn demo_step(path: &std::path::Path, report_dir: &std::path::Path) -> Result<(), String> {
+    use crate::config::ModelConfig;
+    println!(
+        "\n7. Muscles: the same sample's EMG (EMG1-12, named by its descriptions and EMG:SIDE) against the active torques of its swings:"
+    );
+    let cut = crate::data::read_swings(path, &Default::default()).map_err(|e| e.to_string())?;
+    let subject = cut
+        .trial
+        .subject
+        .and_then(|s| s.walker)
+        .ok_or("the sample's joint centres give the subject's walker")?;
+    let mut model = ModelConfig::default();
+    for (name, v) in [
+        ("L", subject.leg_length_m),
+        ("L1_frac", subject.thigh_length_frac),
+    ] {
+        model.set_param(name, v).map_err(|e| e.to_string())?;
+    }
+    let req = MusclesRequest::new(model, path.to_path_buf());
+    let (_, out) = run_muscles(&req).map_err(|e| e.flag_text())?;
+    for x in out
+        .across
+        .iter()
+        .filter(|x| x.joint == "hip" || x.muscle.key() == "hamstrings")
+    {
+        println!(
+            "   {} {} against the {} envelope, {} swings: r {:.2} ± {:.2} (median {:.2}, min {:.2}) at a delay of {:.0} ± {:.0} ms; the envelope peaks at {:.0} ± {:.0} % of swing",
+            x.joint,
+            x.direction,
+            x.muscle,
+            x.comparisons,
+            x.r.mean,
+            x.r.sd,
+            x.r_median,
+            x.r_min,
+            1000.0 * x.delay_s.mean,
+            1000.0 * x.delay_s.sd,
+            x.envelope_peak_pct.mean,
+            x.envelope_peak_pct.sd
+        );
+    }
+    println!(
+        "   (walkcycle muscles --data data/c3d/Vicon_analysis.c3d --param L={:.3} --param L1_frac={:.3} --report muscles/)",
+        subject.leg_length_m, subject.thigh_length_frac
+    );
+    super::muscles_report::write(report_dir, &out)
+}
