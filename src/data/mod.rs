@@ -24,10 +24,12 @@
 
 pub mod assumptions;
 mod c3d;
+mod c3d_analog;
 mod c3d_events;
 mod csv;
 pub mod cycle;
 mod dispatch;
+pub mod emg;
 mod error;
 pub mod event_check;
 pub mod events;

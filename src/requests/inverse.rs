@@ -190,7 +190,7 @@ pub struct RefusedSwing {
     pub reason: String,
 }
 
-fn inverse_error(e: InverseError) -> RequestError {
+pub(super) fn inverse_error(e: InverseError) -> RequestError {
     match e {
         InverseError::Signal { .. } | InverseError::Channel { .. } => RequestError::data(e),
         _ => RequestError::new(RequestErrorKind::Fit, e),
@@ -199,7 +199,7 @@ fn inverse_error(e: InverseError) -> RequestError {
 
 /// One measured swing's inverse dynamics: a result whose every torque is finite, or
 /// an error.
-fn one_swing(
+pub(super) fn one_swing(
     m: &Measurement,
     model: &ModelUnderTest,
     cutoff_hz: Option<f64>,
