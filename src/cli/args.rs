@@ -385,11 +385,20 @@ pub fn param_table_text() -> String {
     }
     let mut s = columns(&rows, &[false, true, false, false, false]);
     s += "\neffect parameters: set with --param EFFECT.PARAM=VALUE or [params] EFFECT.PARAM = VALUE\n\
-          (which includes the effect in the model); a fit outside the plausible range is flagged\n\n";
+          (which includes the effect in the model); a fit outside the plausible range is flagged and\n\
+          cannot be a diagnosis's answer; class: passive mechanics, measurement or active torque\n\n";
     let mut rows = vec![
-        ["name", "off", "unit", "bounds", "plausible", "effect"]
-            .map(String::from)
-            .to_vec(),
+        [
+            "name",
+            "off",
+            "unit",
+            "bounds",
+            "plausible",
+            "class",
+            "effect",
+        ]
+        .map(String::from)
+        .to_vec(),
     ];
     for e in crate::effects::all_builtin_names()
         .into_iter()
@@ -402,6 +411,7 @@ pub fn param_table_text() -> String {
                 p.unit.to_string(),
                 format!("[{}, {}]", number(p.lower), number(p.upper)),
                 format!("[{}, {}]", number(p.plausible[0]), number(p.plausible[1])),
+                e.class().name().to_string(),
                 if p.free {
                     e.description().to_string()
                 } else {
@@ -410,5 +420,5 @@ pub fn param_table_text() -> String {
             ]);
         }
     }
-    s + &columns(&rows, &[false, true, false, false, false, false])
+    s + &columns(&rows, &[false, true, false, false, false, false, false])
 }

@@ -1,14 +1,17 @@
 //! Diagnosis: fit the baseline, see where it fails, refit with each candidate effect,
 //! and say which effect is missing — or that none is, or that none explains it.
 
+pub mod eligibility;
 pub mod floor;
 pub mod profile;
+pub mod resemblance;
 pub mod stats;
 pub mod stepwise;
 
+pub use eligibility::Ineligible;
 pub use floor::{Floor, FloorSource};
 
-use crate::effects::Effect;
+use crate::effects::{Effect, EffectClass, is_flexible};
 use crate::fit::{FitError, FitReport, FitWarning, Method, Problem, fit, report_name};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -93,6 +96,17 @@ pub struct Candidate {
     pub explained: f64,
     /// Some fitted value lies outside its plausible range (a physically absurd fit).
     pub implausible: bool,
+    /// What the effect stands for: passive mechanics, measurement or active torque.
+    pub class: EffectClass,
+    /// An active torque of free timing or shape ([`is_flexible`]): chosen only where
+    /// no physical effect explains the data (docs/diagnose.md).
+    pub flexible: bool,
+    /// The candidate may be the answer: no fitted value at a bound or outside its
+    /// plausible range.
+    pub eligible: bool,
+    /// Why not, when not: what the effect would need.
+    #[serde(serialize_with = "eligibility::as_message")]
+    pub reason: Option<Ineligible>,
     #[serde(serialize_with = "crate::cycle::as_messages")]
     pub warnings: Vec<FitWarning>,
 }
@@ -149,6 +163,10 @@ pub struct Verdict {
     /// Candidates that could not be evaluated (their fits failed): the verdict holds
     /// only among the others.
     pub not_evaluated: Vec<String>,
+    /// The best candidate that could not be chosen (a value at a bound or outside its
+    /// plausible range) when it ranked above the answer, or when nothing eligible
+    /// lowered BIC enough; the message says what it would need.
+    pub best_ineligible: Option<String>,
     pub message: String,
 }
 
@@ -246,8 +264,13 @@ pub fn fit_candidate(
         let name = report_name(&p, i);
         params.insert(name.clone(), r.params[&name].clone());
     }
+    let reason = eligibility::check(&p, &r, p.effects.len() - 1);
     let cand = Candidate {
         implausible: params.values().any(|e| e.implausible()),
+        class: effect.class(),
+        flexible: is_flexible(effect.as_ref()),
+        eligible: reason.is_none(),
+        reason,
         effect: effect.name().to_string(),
         params,
         rms_deg: r.rms_deg,
@@ -346,7 +369,7 @@ pub fn diagnose_with(
     }
     let sorted: Vec<Candidate> = fitted.iter().map(|f| f.0.clone()).collect();
     // The shape of what remains: after the best candidate if it counts, else the baseline's.
-    let remaining = match fitted.first() {
+    let remaining = match fitted.iter().find(|f| f.0.eligible) {
         Some((c, (_, r))) if c.delta_bic < -BIC_THRESHOLD => worst_windows(r, lock, duration),
         _ => baseline.worst_windows.clone(),
     };
@@ -413,9 +436,64 @@ fn shape(w: Option<&Window>) -> String {
     })
 }
 
+/// The candidate the single-step verdict names, among the eligible ones of `sorted`
+/// (best ΔBIC first): the best, unless it is a flexible torque and a physical effect
+/// (passive, measurement, or a one-parameter torque) also lowers BIC by more than the
+/// threshold and explains the data to `explained_deg`: then the best such physical
+/// effect, with the flexible one among those it cannot be told apart from.
+pub fn answer<'a>(sorted: &'a [Candidate], explained_deg: f64) -> Option<&'a Candidate> {
+    let mut eligible = sorted.iter().filter(|c| c.eligible);
+    let best = eligible.clone().next()?;
+    if !best.flexible {
+        return Some(best);
+    }
+    let physical = eligible
+        .find(|c| !c.flexible && c.delta_bic < -BIC_THRESHOLD && c.rms_deg <= explained_deg);
+    Some(physical.unwrap_or(best))
+}
+
 /// The decision rule (documented in docs/diagnose.md): against the floor, the best
-/// candidates of `sorted`; `remaining` is the largest window of what is left.
+/// eligible candidates of `sorted` ([`answer`]); `remaining` is the largest window of
+/// what is left.
 pub fn verdict(
+    b: &Baseline,
+    floor: &Floor,
+    sorted: &[Candidate],
+    remaining: Option<&Window>,
+) -> Verdict {
+    let mut v = verdict_among(b, floor, sorted, remaining);
+    // The best candidate that could not be chosen, when it ranked above the answer
+    // (or nothing eligible counted): the user sees what it would have needed.
+    let explained_deg = EXPLAINED_NOISE_FACTOR * floor.deg.max(1e-6);
+    let chosen = answer(sorted, explained_deg)
+        .filter(|c| c.delta_bic < -BIC_THRESHOLD)
+        .and_then(|a| sorted.iter().position(|c| c.effect == a.effect));
+    let passed = sorted
+        .iter()
+        .take(chosen.unwrap_or(sorted.len()))
+        .find(|c| !c.eligible && c.delta_bic < -BIC_THRESHOLD);
+    if let Some(c) = passed {
+        v.best_ineligible = Some(c.effect.clone());
+        let reason = c
+            .reason
+            .as_ref()
+            .map_or(String::new(), |r| format!(": {r}"));
+        v.message += &if chosen.is_some() {
+            format!(
+                "; ranked above it but not eligible, {} (ΔBIC {:.1}){reason}",
+                c.effect, c.delta_bic
+            )
+        } else {
+            format!(
+                "; no eligible candidate is left: the best, {} (ΔBIC {:.1}, RMS {:.2} deg), cannot be the answer{reason}",
+                c.effect, c.delta_bic, c.rms_deg
+            )
+        };
+    }
+    v
+}
+
+fn verdict_among(
     b: &Baseline,
     floor: &Floor,
     sorted: &[Candidate],
@@ -424,11 +502,12 @@ pub fn verdict(
     let noise = floor.deg.max(1e-6);
     let source = floor.source;
     let explained_by = |rms: f64| rms <= EXPLAINED_NOISE_FACTOR * noise;
-    match sorted.first() {
+    match answer(sorted, EXPLAINED_NOISE_FACTOR * noise) {
         Some(best) if best.delta_bic < -BIC_THRESHOLD => {
             let at_noise = |rms: f64| rms <= NOISE_LEVEL_FACTOR * noise;
-            let ambiguous: Vec<String> = sorted[1..]
+            let ambiguous: Vec<String> = sorted
                 .iter()
+                .filter(|c| c.eligible && c.effect != best.effect)
                 .filter(|c| {
                     let gap = c.delta_bic - best.delta_bic;
                     gap < AMBIGUITY_BIC
@@ -455,6 +534,7 @@ pub fn verdict(
                     ),
                     ambiguous_with: ambiguous,
                     not_evaluated: Vec::new(),
+                    best_ineligible: None,
                 }
             } else {
                 Verdict {
@@ -462,6 +542,7 @@ pub fn verdict(
                     effect: None,
                     ambiguous_with: Vec::new(),
                     not_evaluated: Vec::new(),
+                    best_ineligible: None,
                     message: format!(
                         "a structured residual remains: the best candidate, {}, lowers the RMS from {:.2} to {:.2} deg \
                          but leaves {:.1}× the uncertainty ({:.2} deg, {source}){}; no built-in effect alone explains the data",
@@ -480,6 +561,7 @@ pub fn verdict(
             effect: None,
             ambiguous_with: Vec::new(),
             not_evaluated: Vec::new(),
+            best_ineligible: None,
             message: format!(
                 "the baseline fits to {:.2} deg with white residuals, explained to the uncertainty ({:.2} deg, {source}); \
                  no candidate improves BIC by more than {BIC_THRESHOLD}",
@@ -491,6 +573,7 @@ pub fn verdict(
             effect: None,
             ambiguous_with: Vec::new(),
             not_evaluated: Vec::new(),
+            best_ineligible: None,
             message: format!(
                 "a structured residual remains: RMS {:.2} deg, {:.1}× the uncertainty ({:.2} deg, {source}), Ljung–Box p = {:.2e}{}; \
                  no candidate lowers BIC by more than {BIC_THRESHOLD}",

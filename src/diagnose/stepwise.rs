@@ -12,9 +12,11 @@
 //! order, each fitted from the optimum of the model before — what `fit --add a,b,c`
 //! runs — so any step is reproduced by adding its `effects`.
 
+use super::eligibility::{self, Ineligible};
 use super::floor::Floor;
+use super::resemblance::{Resemblance, resemblance};
 use super::{BIC_THRESHOLD, Candidate, NOISE_LEVEL_FACTOR, Window, fit_candidates, worst_windows};
-use crate::effects::Effect;
+use crate::effects::{Effect, EffectClass, is_flexible};
 use crate::fit::{
     ByChannel, Estimate, FitError, FitReport, Method, Problem, Target, bic, fit,
     levenberg_marquardt, report_name,
@@ -39,6 +41,9 @@ pub enum StopReason {
     NotSignificant,
     /// The path holds the most effects allowed.
     MaxEffects,
+    /// Candidates would lower BIC by more than the threshold, but none of them is
+    /// eligible (a value at a bound or outside its plausible range).
+    NoEligible,
 }
 
 impl StopReason {
@@ -48,6 +53,7 @@ impl StopReason {
             Self::Floor => "floor",
             Self::NotSignificant => "not_significant",
             Self::MaxEffects => "max_effects",
+            Self::NoEligible => "no_eligible",
         }
     }
 }
@@ -58,6 +64,9 @@ impl std::fmt::Display for StopReason {
             Self::Floor => "the error reached the floor",
             Self::NotSignificant => "no further candidate lowers BIC by more than the threshold",
             Self::MaxEffects => "the largest number of effects allowed was reached",
+            Self::NoEligible => {
+                "the candidates that would lower BIC enough need values at a bound or outside their plausible range"
+            }
         })
     }
 }
@@ -79,6 +88,17 @@ pub struct Moved {
 #[derive(Debug, Clone, Serialize)]
 pub struct Step {
     pub effect: String,
+    /// What the effect stands for.
+    pub class: EffectClass,
+    /// A flexible torque (free timing or shape), offered only once the eligible
+    /// physical effects were exhausted.
+    pub flexible: bool,
+    /// For an active torque: what its torque over the swing resembles.
+    pub resembles: Option<Resemblance>,
+    /// Candidates of this step that ranked above the one taken but could not be
+    /// chosen, and what they would have needed.
+    #[serde(serialize_with = "crate::cycle::as_messages")]
+    pub passed_over: Vec<Ineligible>,
     /// The effect this one replaced (a swap of the replacement pass), if any.
     pub replaces: Option<String>,
     /// The model's effects after this step, in the order `fit --add` takes them to
@@ -131,6 +151,9 @@ pub struct Stepwise {
     /// The final error is within [`NOISE_LEVEL_FACTOR`] of the floor.
     pub explained: bool,
     pub backward: Vec<BackwardCheck>,
+    /// The best candidate the path could not take at its end, and why.
+    #[serde(serialize_with = "eligibility::as_message")]
+    pub best_ineligible: Option<Ineligible>,
     pub conclusion: String,
     /// The final model and its fit (for reports).
     #[serde(skip)]
@@ -312,7 +335,10 @@ fn backward(mut chain: Chain, base: &(Problem, FitReport)) -> (Chain, Vec<Backwa
         let cheapest = checks
             .iter()
             .enumerate()
-            .filter(|(_, (c, w))| !c.needed && w.is_some())
+            // A model left without an effect must still be possible.
+            .filter(|(_, (c, w))| {
+                !c.needed && w.as_ref().is_some_and(|w| chain_reason(w, base).is_none())
+            })
             .min_by(|a, b| a.1.0.delta_bic_without.total_cmp(&b.1.0.delta_bic_without))
             .map(|(j, _)| j);
         let Some(j) = cheapest else {
@@ -326,18 +352,42 @@ fn backward(mut chain: Chain, base: &(Problem, FitReport)) -> (Chain, Vec<Backwa
     }
 }
 
-/// Candidates kept by [`screen`] for full refits.
+/// Candidates kept by [`screen`] for full refits (more in turn while none of those
+/// fitted is eligible).
 pub const SCREEN_KEEP: usize = 4;
 /// Levenberg–Marquardt iterations of a screening fit.
 const SCREEN_ITERATIONS: usize = 6;
 
+/// Why the model at the end of `chain` cannot be chosen, looking at every effect the
+/// path added (a value of an earlier effect may be pushed to a bound by a later one).
+fn chain_reason(chain: &Chain, base: &(Problem, FitReport)) -> Option<Ineligible> {
+    let (p, r) = chain.last(base);
+    eligibility::check(p, r, base.0.effects.len())
+}
+
+/// The candidates of a round with each one's eligibility judged on the whole model
+/// it makes (every effect the path added), best first.
+fn judged(
+    mut round: Vec<(Candidate, (Problem, FitReport))>,
+    first_effect: usize,
+) -> Vec<(Candidate, (Problem, FitReport))> {
+    for (c, (p, r)) in &mut round {
+        c.reason = eligibility::check(p, r, first_effect);
+        c.eligible = c.reason.is_none();
+    }
+    round
+}
+
 /// The remaining candidates of a later step: each added to `p` and fitted briefly
 /// (LM from the warm start, few iterations, no restarts: its cost can only be higher
-/// than a full fit's), and the [`SCREEN_KEEP`] best of them fitted fully, best first.
+/// than a full fit's), and the [`SCREEN_KEEP`] best of them fitted fully, best first;
+/// while none of those lowering BIC by more than the threshold is eligible, the next
+/// [`SCREEN_KEEP`] as well.
 fn screen(
     p: &Problem,
     r: &FitReport,
     remaining: &[Arc<dyn Effect>],
+    first_effect: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<(Candidate, (Problem, FitReport))> {
     use rayon::prelude::*;
@@ -354,8 +404,41 @@ fn screen(
         })
         .collect();
     quick.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let keep: Vec<Arc<dyn Effect>> = quick.into_iter().take(SCREEN_KEEP).map(|q| q.1).collect();
-    fit_candidates(p, r, &keep, &|| {}).0
+    let order: Vec<Arc<dyn Effect>> = quick.into_iter().map(|q| q.1).collect();
+    let mut round = Vec::new();
+    for chunk in order.chunks(SCREEN_KEEP) {
+        round.extend(judged(fit_candidates(p, r, chunk, &|| {}).0, first_effect));
+        let found = round
+            .iter()
+            .any(|c| c.0.eligible && c.1.1.bic - r.bic < -BIC_THRESHOLD);
+        // Quick fits below the threshold are not worth a full one.
+        if found || round.iter().all(|c| c.1.1.bic - r.bic >= -BIC_THRESHOLD) {
+            break;
+        }
+    }
+    round.sort_by(|a, b| a.0.delta_bic.total_cmp(&b.0.delta_bic));
+    round
+}
+
+/// The candidates of `round` that could be taken: eligible and significant against
+/// `r`, best first; and the ineligible ones that ranked above the best of them.
+fn takeable(
+    round: &[(Candidate, (Problem, FitReport))],
+    r: &FitReport,
+) -> (Vec<(Candidate, (Problem, FitReport))>, Vec<Ineligible>) {
+    let significant = |c: &(Candidate, (Problem, FitReport))| c.1.1.bic - r.bic < -BIC_THRESHOLD;
+    let ok: Vec<_> = round
+        .iter()
+        .filter(|c| c.0.eligible && significant(c))
+        .cloned()
+        .collect();
+    let passed: Vec<Ineligible> = round
+        .iter()
+        .take_while(|c| ok.first().is_none_or(|b| b.0.effect != c.0.effect))
+        .filter(|c| significant(c))
+        .filter_map(|c| c.0.reason.clone())
+        .collect();
+    (ok, passed)
 }
 
 /// A step from the model `from` to the end of `to`, whose last effect is the best
@@ -365,6 +448,7 @@ fn step(
     to: &Chain,
     base: &(Problem, FitReport),
     round: &[(Candidate, (Problem, FitReport))],
+    passed_over: Vec<Ineligible>,
     replaces: Option<String>,
     duration: f64,
 ) -> Step {
@@ -372,8 +456,16 @@ fn step(
     let (bp, br) = to.last(base);
     let before = effect_params(p, r);
     let after = effect_params(bp, br);
+    let taken = to.effects.last().expect("a step adds an effect");
+    let resembles = (taken.class() == EffectClass::Active)
+        .then(|| resemblance(bp, br, bp.effects.len() - 1))
+        .flatten();
     Step {
         effect: round[0].0.effect.clone(),
+        class: taken.class(),
+        flexible: is_flexible(taken.as_ref()),
+        resembles,
+        passed_over,
         replaces,
         effects: to.names(),
         rms_deg_before: r.rms_deg,
@@ -398,6 +490,13 @@ const MAX_PASSES: usize = 6;
 /// Walk the path from the baseline `base` (fitted: `base_fit`). `first_round` is
 /// the single-step diagnosis's candidate table (best first), reused as step one.
 ///
+/// Physical before flexible: the steps choose among the eligible passive,
+/// measurement and one-parameter torque candidates; only when none of them lowers
+/// BIC by more than the threshold (and the floor is not reached) are the flexible
+/// torques (pulses, profiles: free timing or shape) offered too, so a flexible
+/// torque never stands in for physical effects the data can name. A candidate whose
+/// model has a value at a bound or outside its plausible range is never taken.
+///
 /// Forward steps until a stop; then a replacement pass: each effect taken is left
 /// out in turn, the others refitted, and every candidate not in the model tried in
 /// its place; a swap is made if the model built with it lowers BIC by more than the
@@ -414,23 +513,30 @@ pub fn walk(
     progress: &(dyn Fn() + Sync),
 ) -> Stepwise {
     let duration = base_fit.residuals.last().map_or(0.0, |r| r[0]);
+    let first_effect = base.effects.len();
     let base = &(base.clone(), base_fit.clone());
     let mut chain = Chain {
         effects: Vec::new(),
         fits: Vec::new(),
     };
     let mut path: Vec<Step> = Vec::new();
+    // Whether the flexible torques are offered yet.
+    let mut flexible_open = false;
+    let any_flexible = candidates.iter().any(|e| is_flexible(e.as_ref()));
     let by_name = |name: &str| candidates.iter().find(|e| e.name() == name).cloned();
-    let not_in = |chain: &Chain, also: Option<&str>| -> Vec<Arc<dyn Effect>> {
+    let not_in = |chain: &Chain, also: Option<&str>, open: bool| -> Vec<Arc<dyn Effect>> {
         candidates
             .iter()
             .filter(|e| {
-                chain.effects.iter().all(|t| t.name() != e.name()) && Some(e.name()) != also
+                chain.effects.iter().all(|t| t.name() != e.name())
+                    && Some(e.name()) != also
+                    && (open || !is_flexible(e.as_ref()))
             })
             .cloned()
             .collect()
     };
     let mut stopped_because = StopReason::NotSignificant;
+    let mut best_ineligible: Option<Ineligible> = None;
     for _ in 0..MAX_PASSES {
         stopped_because = loop {
             let (p, r) = chain.last(base);
@@ -441,22 +547,50 @@ pub fn walk(
                 break StopReason::Floor;
             }
             let round: Vec<_> = if path.is_empty() {
-                first_round.iter().take(2).cloned().collect()
+                first_round
+                    .iter()
+                    .filter(|c| flexible_open || !c.0.flexible)
+                    .cloned()
+                    .collect()
             } else {
-                screen(p, r, &not_in(&chain, None), progress)
+                screen(
+                    p,
+                    r,
+                    &not_in(&chain, None, flexible_open),
+                    first_effect,
+                    progress,
+                )
             };
-            let Some(best) = round
+            let (ok, passed) = takeable(&round, r);
+            let Some(best) = ok
                 .first()
-                .filter(|b| b.1.1.bic - r.bic < -BIC_THRESHOLD)
                 .and_then(|b| by_name(&b.0.effect).map(|e| (e, b.1.clone())))
             else {
-                break StopReason::NotSignificant;
+                if !flexible_open && any_flexible {
+                    flexible_open = true;
+                    continue;
+                }
+                best_ineligible = passed.into_iter().next();
+                break if best_ineligible.is_some() {
+                    StopReason::NoEligible
+                } else {
+                    StopReason::NotSignificant
+                };
             };
+            best_ineligible = None;
             // The full fit of the best candidate is the chain's next link.
             let mut next = chain.clone();
             next.effects.push(best.0);
             next.fits.push(best.1);
-            path.push(step(chain.last(base), &next, base, &round, None, duration));
+            path.push(step(
+                chain.last(base),
+                &next,
+                base,
+                &ok,
+                passed,
+                None,
+                duration,
+            ));
             chain = next;
         };
         // The replacement pass.
@@ -466,19 +600,24 @@ pub fn walk(
             let old = chain.effects[j].name();
             let q = without_effect(p, &r.fitted, first + j);
             let rq = fit(&q, Method::LevenbergMarquardt).ok()?;
-            let round = screen(&q, &rq, &not_in(&chain, Some(old)), progress);
-            let best = round
-                .first()
-                .filter(|b| b.1.1.bic - r.bic < -BIC_THRESHOLD)
-                .and_then(|b| by_name(&b.0.effect))?;
-            // The model as `fit --add` builds it must be better too.
+            let round = screen(
+                &q,
+                &rq,
+                &not_in(&chain, Some(old), flexible_open),
+                first_effect,
+                progress,
+            );
+            let (ok, passed) = takeable(&round, r);
+            let best = ok.first().and_then(|b| by_name(&b.0.effect))?;
+            // The model as `fit --add` builds it must be better too, and possible.
             let mut rest = chain.effects[j + 1..].to_vec();
             rest.push(best);
             let swapped = chain.rebuilt(j, rest, base).ok()?;
-            let better = swapped.last(base).1.bic - r.bic < -BIC_THRESHOLD;
-            better.then(|| (old.to_string(), round, swapped))
+            let better = swapped.last(base).1.bic - r.bic < -BIC_THRESHOLD
+                && chain_reason(&swapped, base).is_none();
+            better.then(|| (old.to_string(), ok, passed, swapped))
         });
-        let Some((old, round, swapped)) = swap else {
+        let Some((old, round, passed, swapped)) = swap else {
             break;
         };
         path.push(step(
@@ -486,6 +625,7 @@ pub fn walk(
             &swapped,
             base,
             &round,
+            passed,
             Some(old),
             duration,
         ));
@@ -499,7 +639,7 @@ pub fn walk(
     let (p, r) = chain.last(base).clone();
     let taken = chain.names();
     let explained = r.rms_deg <= NOISE_LEVEL_FACTOR * floor.deg;
-    let conclusion = conclusion(
+    let mut conclusion = conclusion(
         &taken,
         &r,
         duration,
@@ -508,6 +648,9 @@ pub fn walk(
         stopped_because,
         &backward,
     );
+    if let Some(b) = &best_ineligible {
+        conclusion += &format!("; the best remaining candidate cannot be taken: {b}");
+    }
     Stepwise {
         path,
         final_effects: taken,
@@ -517,6 +660,7 @@ pub fn walk(
         final_rms_deg_by_channel: r.rms_deg_by_channel,
         explained,
         backward,
+        best_ineligible,
         conclusion,
         final_problem: p,
         final_fit: r,

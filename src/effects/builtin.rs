@@ -126,6 +126,9 @@ impl Viscosity {
 }
 
 impl Effect for Viscosity {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Passive
+    }
     fn name(&self) -> &str {
         self.name
     }
@@ -175,6 +178,9 @@ impl PointMass {
 }
 
 impl Effect for PointMass {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Passive
+    }
     fn name(&self) -> &str {
         self.name
     }
@@ -224,6 +230,9 @@ impl MassScale {
 }
 
 impl Effect for MassScale {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Passive
+    }
     fn name(&self) -> &str {
         self.name
     }
@@ -260,6 +269,9 @@ impl Inertia {
 }
 
 impl Effect for Inertia {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Passive
+    }
     fn name(&self) -> &str {
         "segment_inertia"
     }
@@ -313,6 +325,9 @@ impl Stiffness {
 }
 
 impl Effect for Stiffness {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Passive
+    }
     fn name(&self) -> &str {
         self.name
     }
@@ -356,6 +371,9 @@ impl HipTorque {
 }
 
 impl Effect for HipTorque {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Active
+    }
     fn name(&self) -> &str {
         "hip_torque"
     }
@@ -393,6 +411,9 @@ impl KneeFriction {
 }
 
 impl Effect for KneeFriction {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Passive
+    }
     fn name(&self) -> &str {
         "knee_friction"
     }
@@ -448,6 +469,9 @@ impl TorquePulse {
 }
 
 impl Effect for TorquePulse {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Active
+    }
     fn name(&self) -> &str {
         self.name
     }
@@ -501,6 +525,9 @@ impl Offset {
 }
 
 impl Effect for Offset {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Measurement
+    }
     fn name(&self) -> &str {
         self.name
     }
@@ -530,6 +557,9 @@ impl TimeShift {
 }
 
 impl Effect for TimeShift {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Measurement
+    }
     fn name(&self) -> &str {
         "time_shift"
     }

@@ -5,15 +5,18 @@
 //! add = ["knee_viscosity"]          # effects included in the model (the baseline)
 //! [effects.knee_spring_damper]      # a user effect: available to --add and diagnose
 //! knee = "-k*(sigma-phi) - c*(sigma_dot-phi_dot)"
+//! class = "passive"                 # passive, measurement or active (the default)
 //! [effects.knee_spring_damper.params]
 //! k = { start = 1.0, lower = 0.0, upper = 500.0, off = 0.0, unit = "N m/rad", plausible = [0.0, 100.0] }
 //! c = { start = 0.1, lower = 0.0, upper = 20.0, off = 0.0, unit = "N m s" }
 //! ```
 //!
 //! `plausible` (optional, default the bounds) is the range a human body makes
-//! plausible: a fit outside it is flagged.
+//! plausible: a fit outside it is flagged and cannot be a diagnosis's answer.
+//! `class` (optional) says what the torque stands for: an expression torque is an
+//! active torque (muscle action) unless the file declares it passive mechanics.
 
-use super::{Effect, ExpressionEffect, builtin, builtin_names};
+use super::{Effect, EffectClass, ExpressionEffect, builtin, builtin_names};
 use std::sync::Arc;
 
 /// Effects named or defined by a model file.
@@ -124,18 +127,19 @@ pub fn parse(table: &toml::Table) -> Result<EffectsConfig, String> {
             }
         }
         for k in t.keys() {
-            if !["hip", "knee", "params"].contains(&k.as_str()) {
+            if !["hip", "knee", "params", "class"].contains(&k.as_str()) {
                 return Err(format!(
-                    "[effects.{key}] unknown key '{k}' (known: hip, knee, params)"
+                    "[effects.{key}] unknown key '{k}' (known: hip, knee, params, class)"
                 ));
             }
         }
-        cfg.user.push(Arc::new(ExpressionEffect::new(
-            key,
-            text("hip")?,
-            text("knee")?,
-            params,
-        )?));
+        let class = match text("class")? {
+            None => EffectClass::Active,
+            Some(c) => EffectClass::parse(c).map_err(|e| format!("[effects.{key}] {e}"))?,
+        };
+        cfg.user.push(Arc::new(
+            ExpressionEffect::new(key, text("hip")?, text("knee")?, params)?.with_class(class),
+        ));
     }
     for n in &cfg.add {
         cfg.resolve(n)?;

@@ -72,12 +72,79 @@ pub struct Observation {
     pub time_shift_s: f64,
 }
 
+/// What kind of cause an effect stands for. The diagnosis judges them differently:
+/// passive mechanics and measurement effects say *what* is missing; an active torque
+/// of free timing or shape can imitate any smooth torque and says only *that* a
+/// torque is missing and *when* (docs/diagnose.md, "Physical before flexible").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EffectClass {
+    /// Bodies and joints: masses, segment inertia and blends, viscosity, springs,
+    /// friction.
+    Passive,
+    /// How the model is compared with the data: channel offsets, a clock shift.
+    Measurement,
+    /// Muscle action: a constant torque, pulses, profiles.
+    Active,
+}
+
+impl EffectClass {
+    /// The name model files and JSON documents use: `passive`, `measurement`, `active`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Passive => "passive",
+            Self::Measurement => "measurement",
+            Self::Active => "active",
+        }
+    }
+
+    /// The class a model file names, with the allowed names in the error.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        [Self::Passive, Self::Measurement, Self::Active]
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| {
+                format!(
+                    "class '{name}' is not an effect class (allowed: passive, measurement, active)"
+                )
+            })
+    }
+}
+
+impl std::fmt::Display for EffectClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Passive => "passive mechanics",
+            Self::Measurement => "measurement",
+            Self::Active => "active torque",
+        })
+    }
+}
+
+/// Whether `effect` is a flexible torque: an active torque with more than one free
+/// parameter (free timing, width or shape), which can imitate the torque of several
+/// physical effects at once. A constant torque (one parameter) competes like a
+/// physical effect.
+pub fn is_flexible(effect: &dyn Effect) -> bool {
+    effect.class() == EffectClass::Active && effect.params().iter().filter(|p| p.free).count() > 1
+}
+
 /// A physical effect. Implement it in Rust to add your own; from a model file, use
 /// an expression torque ([`ExpressionEffect`]); from C, a torque callback.
 pub trait Effect: Debug + Send + Sync {
     fn name(&self) -> &str;
     fn description(&self) -> &str;
     fn params(&self) -> &[EffectParam];
+    /// What kind of cause the effect stands for. The default, for effects written in
+    /// Rust that do not say: an active torque if it has torques, else passive
+    /// mechanics; a measurement effect says so.
+    fn class(&self) -> EffectClass {
+        if self.has_torques() {
+            EffectClass::Active
+        } else {
+            EffectClass::Passive
+        }
+    }
     /// Change parameters or bodies (masses, inertias, viscosities); fails only where a
     /// parameter it sets leaves its range.
     fn apply(&self, _values: &[f64], _model: &mut ModelInputs) -> Result<(), ParamError> {

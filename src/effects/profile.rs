@@ -226,6 +226,9 @@ impl TorqueProfile {
 }
 
 impl Effect for TorqueProfile {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Active
+    }
     fn name(&self) -> &str {
         self.joint.effect_name()
     }

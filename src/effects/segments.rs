@@ -58,6 +58,9 @@ fn is_gyration(name: &str) -> bool {
 }
 
 impl Effect for SegmentBlend {
+    fn class(&self) -> super::EffectClass {
+        super::EffectClass::Passive
+    }
     fn name(&self) -> &str {
         "realistic_segments"
     }

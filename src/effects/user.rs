@@ -84,6 +84,9 @@ pub struct ExpressionEffect {
     params: Vec<EffectParam>,
     hip: Option<Torque>,
     knee: Option<Torque>,
+    /// What the torque stands for: an active torque unless the model file says it
+    /// is passive mechanics (`class = "passive"`).
+    class: super::EffectClass,
 }
 
 /// The first `-x^n` in `text`: a unary minus before a power. The expression parser
@@ -224,6 +227,7 @@ impl ExpressionEffect {
             hip: compile_opt("hip", hip).map_err(|m| format!("effect {name}: {m}"))?,
             knee: compile_opt("knee", knee).map_err(|m| format!("effect {name}: {m}"))?,
             params,
+            class: super::EffectClass::Active,
         };
         // Off must mean off: no torque at the off values, at a few states.
         let off: Vec<f64> = e.params.iter().map(|p| p.off).collect();
@@ -244,6 +248,12 @@ impl ExpressionEffect {
         t.expr.eval(&vals).unwrap_or(f64::NAN)
     }
 
+    /// The same effect declared as `class` (a model file's `class = "passive"`).
+    pub fn with_class(mut self, class: super::EffectClass) -> Self {
+        self.class = class;
+        self
+    }
+
     pub fn texts(&self) -> (Option<&str>, Option<&str>) {
         (
             self.hip.as_ref().map(|t| t.text.as_str()),
@@ -261,6 +271,9 @@ impl Effect for ExpressionEffect {
     }
     fn params(&self) -> &[EffectParam] {
         &self.params
+    }
+    fn class(&self) -> super::EffectClass {
+        self.class
     }
     fn has_torques(&self) -> bool {
         true
