@@ -32,6 +32,36 @@ fn run(p: &Problem) -> Diagnosis {
     diagnose(p, &all_candidates(), &|| {}).unwrap()
 }
 
+/// Whether `value` of `effect`'s first parameter lies in its plausible range.
+fn plausible(effect: &Arc<dyn Effect>, value: f64) -> bool {
+    let [lo, hi] = effect.params()[0].plausible;
+    (lo..=hi).contains(&value)
+}
+
+/// A hidden effect of a size no body has (the calibration asked for more than its
+/// plausible range allows): it cannot be the answer, but the diagnosis names it as
+/// the best ineligible candidate with the value it would need.
+fn check_named_ineligible(d: &Diagnosis, truth: &str) {
+    let v = &d.verdict;
+    assert_eq!(
+        v.best_ineligible.as_deref(),
+        Some(truth),
+        "{truth}: {}",
+        v.message
+    );
+    assert_ne!(v.effect.as_deref(), Some(truth), "{}", v.message);
+    assert!(
+        v.message.contains(&format!("{truth} would need ")),
+        "{}",
+        v.message
+    );
+    let c = d.candidates.iter().find(|c| c.effect == truth).unwrap();
+    assert!(
+        !c.eligible && c.rms_deg <= 1.25 * NOISE_DEG,
+        "{truth}: {c:?}"
+    );
+}
+
 fn check_names(d: &Diagnosis, truth: &str, value: f64) {
     let v = &d.verdict;
     assert_eq!(v.status, "missing_effect", "{truth}: {}", v.message);
@@ -79,6 +109,7 @@ fn every_built_in_effect_is_named_recovered_and_explains_the_data() {
     // How often the inverse-dynamics screening agrees with the refits: the same winner,
     // and the refits' winner among the screening's first three.
     let (mut same_first, mut in_top3) = (0, 0);
+    let mut implausible_truths = Vec::new();
     for name in builtin_names().into_iter().filter(|n| *n != "time_shift") {
         let effect = builtin(name).unwrap();
         let mut s = Synthesis::trial_like();
@@ -99,8 +130,19 @@ fn every_built_in_effect_is_named_recovered_and_explains_the_data() {
         same_first += usize::from(screened.first() == Some(&refit));
         in_top3 += usize::from(screened.iter().take(3).any(|s| *s == refit));
         eprintln!("  screening: {:?}; refits: {refit}", &screened[..3]);
-        check_names(&d, name, value);
+        if plausible(&effect, value) {
+            check_names(&d, name, value);
+        } else {
+            eprintln!("  {name} = {value} is outside its plausible range");
+            implausible_truths.push(name);
+            check_named_ineligible(&d, name);
+        }
     }
+    // The calibration asks for 2–8° of visible error whatever the body allows: four
+    // truths fall outside their plausible ranges (an ankle viscosity of 114 N m s,
+    // segment masses at 0.25 and 0.32 of Dempster's, an 11° θ offset). Each is named
+    // as the best ineligible candidate, with the value it would need.
+    assert!(implausible_truths.len() <= 4, "{implausible_truths:?}");
     eprintln!("{}", summary.join("\n"));
     let cases = summary.len();
     eprintln!(
@@ -232,4 +274,63 @@ fn effects_outside_the_library_are_unexplained_not_misnamed() {
         d.verdict.message,
         d.candidates.first().map(|c| (&c.effect, c.rms_deg))
     );
+}
+
+/// Physical effects are named as what they are, not as a flexible torque or a blend
+/// that imitates them: a hidden hip spring as a spring, a large ankle mass as a
+/// mass; and every candidate that would need an impossible value stays in the table
+/// marked ineligible with what it would need.
+#[test]
+fn a_hip_spring_is_named_a_spring_and_a_large_ankle_mass_a_mass() {
+    for (seed, hidden, value, named) in [
+        (51, "hip_stiffness", 15.0, &["hip_stiffness"][..]),
+        (52, "hip_stiffness", 30.0, &["hip_stiffness"][..]),
+        (
+            53,
+            "shank_point_mass",
+            1.0,
+            &["shank_point_mass", "shank_mass"][..],
+        ),
+    ] {
+        let mut s = Synthesis::trial_like();
+        s.seed = seed;
+        s.effects = vec![ActiveEffect::with_value(builtin(hidden).unwrap(), value).unwrap()];
+        let d = run(&s.baseline_problem().unwrap());
+        let v = &d.verdict;
+        let ranking: Vec<String> = d
+            .candidates
+            .iter()
+            .take(5)
+            .map(|c| {
+                format!(
+                    "{} ΔBIC {:.1} eligible {}",
+                    c.effect, c.delta_bic, c.eligible
+                )
+            })
+            .collect();
+        assert_eq!(v.status, "missing_effect", "{hidden}: {}", v.message);
+        assert!(
+            v.effect.as_deref().is_some_and(|e| named.contains(&e)),
+            "{hidden} = {value}: named {:?} ({}); ranking {ranking:?}",
+            v.effect,
+            v.message
+        );
+        for c in &d.candidates {
+            let impossible = c.params.iter().any(|(_, e)| e.implausible());
+            assert!(
+                !impossible || !c.eligible,
+                "{}: implausible yet eligible",
+                c.effect
+            );
+            assert_eq!(c.eligible, c.reason.is_none(), "{}", c.effect);
+            if let Some(r) = &c.reason {
+                let text = r.to_string();
+                assert!(
+                    text.starts_with(&format!("{} would need ", c.effect))
+                        && text.contains("plausible"),
+                    "{text}"
+                );
+            }
+        }
+    }
 }

@@ -188,7 +188,10 @@ fn params_lines_up_every_column_and_lists_the_effect_parameters() {
     // Every left-aligned column starts where its header does, on every row.
     for (table, left) in [
         (model, &["unit", "allowed", "meaning"][..]),
-        (effects, &["unit", "bounds", "plausible", "effect"][..]),
+        (
+            effects,
+            &["unit", "bounds", "plausible", "class", "effect"][..],
+        ),
     ] {
         let lines: Vec<&str> = table.lines().filter(|l| !l.is_empty()).collect();
         for word in left {
@@ -211,4 +214,21 @@ fn params_lines_up_every_column_and_lists_the_effect_parameters() {
     assert_eq!(&row[unit_col..unit_col + 1], "1", "{row}");
     assert!(out.contains("shank_point_mass.mass_kg"), "{out}");
     assert!(out.contains("--param EFFECT.PARAM=VALUE"));
+    // Each effect's class, in its column.
+    let class_col = effects.lines().next().unwrap().find(" class").unwrap() + 1;
+    for (param, class) in [
+        ("knee_viscosity.b3_extra", "passive"),
+        ("realistic_segments.fraction", "passive"),
+        ("offset_phi.offset_rad", "measurement"),
+        ("time_shift.shift_s", "measurement"),
+        ("hip_torque.tau_nm", "active"),
+        ("hip_pulse.width_s", "active"),
+        ("knee_torque_profile.c1", "active"),
+    ] {
+        let row = effects
+            .lines()
+            .find(|l| l.starts_with(param))
+            .unwrap_or_else(|| panic!("{param} missing:\n{effects}"));
+        assert!(row[class_col..].starts_with(class), "{row}");
+    }
 }

@@ -160,9 +160,10 @@ fn a_hidden_effect_on_real_segments_is_found_against_them_and_both_against_the_t
         eprintln!("{what}");
         check_steps(sw, &what);
         assert!(names(sw).contains(&"realistic_segments"), "{what}");
-        // With the hidden effect named, the blend reaches the published segments.
-        let last = sw.path.last().unwrap();
-        let fraction = &last.params["realistic_segments"]["fraction"];
+        // With the hidden effect named, the blend of the final model (after the
+        // backward check dropped what it no longer needs) reaches the published
+        // segments.
+        let fraction = &sw.final_fit.params["realistic_segments.fraction"];
         eprintln!(
             "seed {seed}: fraction {:.3} (standard error {:?})",
             fraction.value, fraction.stderr
@@ -181,8 +182,9 @@ fn a_hidden_effect_on_real_segments_is_found_against_them_and_both_against_the_t
             sw.final_rms_deg
         );
     }
-    // Against the thesis the segments and a small knee viscosity trade: on one seed of
-    // four a knee torque pulse stands in for the viscosity (docs/diagnose.md).
+    // Against the thesis the segments and a small knee viscosity trade; a flexible
+    // pulse is offered only once the physical effects are exhausted
+    // (docs/diagnose.md).
     assert!(
         hidden_named >= 3,
         "the hidden effect named on {hidden_named} of 4 seeds"
@@ -194,7 +196,7 @@ fn one_hidden_effect_takes_one_step_and_clean_data_none() {
     let thesis = walkcycle::model::Params::default();
     for (seed, effect, value) in [
         (31, "knee_viscosity", 0.6),
-        (32, "thigh_point_mass", 3.0),
+        (32, "thigh_point_mass", 2.5),
         (33, "hip_torque", 3.0),
     ] {
         let d = stepwise(&data(seed, &[(effect, value)], None), &thesis);

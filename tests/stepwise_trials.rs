@@ -64,6 +64,32 @@ fn check(name: &str, trial: &[&str], swings: usize) {
                 s["delta_bic"].as_f64().unwrap() < -BIC_THRESHOLD,
                 "{what}: {s}"
             );
+            // No step rests on a value at a bound (other than an effect's off value,
+            // 0 for every built-in at a bound) or outside its plausible range.
+            for (effect, params) in s["params"].as_object().unwrap() {
+                for (name, e) in params.as_object().unwrap() {
+                    let v = e["value"].as_f64().unwrap();
+                    let [lo, hi] = [0, 1].map(|i| e["plausible"][i].as_f64().unwrap());
+                    assert!(
+                        (lo..=hi).contains(&v),
+                        "{what}: {effect}.{name} = {v} outside [{lo}, {hi}]"
+                    );
+                    assert!(
+                        !e["at_bound"].as_bool().unwrap() || v == 0.0,
+                        "{what}: {effect}.{name} = {v} at its bound"
+                    );
+                }
+            }
+        }
+        // Nor does the verdict.
+        if let Some(named) = d["verdict"]["effect"].as_str() {
+            let c = d["candidates"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["effect"] == named)
+                .unwrap();
+            assert!(c["eligible"].as_bool().unwrap(), "{what}: {c}");
         }
         let kept: Vec<&str> = d["backward"]
             .as_array()

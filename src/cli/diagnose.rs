@@ -151,19 +151,34 @@ pub fn diagnosis_text(d: &Diagnosis) -> String {
     }
     let _ = writeln!(
         o,
-        "\n{:<18} {:>9} {:>10} {:>9}  fitted",
-        "candidate", "RMS [deg]", "ΔBIC", "explained"
+        "\n{:<18} {:<11} {:>9} {:>10} {:>9}  fitted",
+        "candidate", "class", "RMS [deg]", "ΔBIC", "explained"
     );
     for c in &d.candidates {
         let ps: Vec<String> = c.params.iter().map(|(k, e)| e.text(k, 4)).collect();
+        let class = if c.flexible {
+            format!("{}*", c.class.name())
+        } else {
+            c.class.name().to_string()
+        };
         let _ = writeln!(
             o,
-            "{:<18} {:>9.3} {:>10.1} {:>8.1}%  {}",
+            "{:<18} {:<11} {:>9.3} {:>10.1} {:>8.1}%  {}",
             c.effect,
+            class,
             c.rms_deg,
             c.delta_bic,
             100.0 * c.explained,
             ps.join(", ")
+        );
+        if let Some(r) = &c.reason {
+            let _ = writeln!(o, "{:<18} not eligible: {r}", "");
+        }
+    }
+    if d.candidates.iter().any(|c| c.flexible) {
+        let _ = writeln!(
+            o,
+            "(* a flexible torque, free timing or shape: named only where no physical effect explains the data)"
         );
     }
     for f in &d.failed_candidates {
@@ -197,9 +212,10 @@ fn stepwise_text(o: &mut String, s: &stepwise::Stepwise) {
             Some(old) => format!("{} for {old}", st.effect),
             None => st.effect.clone(),
         };
+        let label = format!("{label} [{}]", st.class.name());
         let _ = writeln!(
             o,
-            "  {}. + {:<16} RMS {:.3} -> {:.3} deg  ΔBIC {:.1}{}",
+            "  {}. + {:<28} RMS {:.3} -> {:.3} deg  ΔBIC {:.1}{}",
             i + 1,
             label,
             st.rms_deg_before,
@@ -217,6 +233,12 @@ fn stepwise_text(o: &mut String, s: &stepwise::Stepwise) {
             ch(&st.rms_deg_by_channel_before),
             ch(&st.rms_deg_by_channel_after)
         );
+        if let Some(r) = &st.resembles {
+            let _ = writeln!(o, "     {}: {r}", st.effect);
+        }
+        for p in &st.passed_over {
+            let _ = writeln!(o, "     passed over: {p}");
+        }
         for (effect, ps) in &st.params {
             let list: Vec<String> = ps.iter().map(|(k, e)| estimate_text(k, e)).collect();
             let _ = writeln!(o, "     {effect}: {}", list.join(", "));

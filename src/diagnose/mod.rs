@@ -439,16 +439,17 @@ fn shape(w: Option<&Window>) -> String {
 /// The candidate the single-step verdict names, among the eligible ones of `sorted`
 /// (best ΔBIC first): the best, unless it is a flexible torque and a physical effect
 /// (passive, measurement, or a one-parameter torque) also lowers BIC by more than the
-/// threshold and explains the data to `explained_deg`: then the best such physical
-/// effect, with the flexible one among those it cannot be told apart from.
-pub fn answer<'a>(sorted: &'a [Candidate], explained_deg: f64) -> Option<&'a Candidate> {
+/// threshold and brings the error to `at_noise_deg` (the noise level): then the best
+/// such physical effect, with the flexible one among those it cannot be told apart
+/// from.
+pub fn answer<'a>(sorted: &'a [Candidate], at_noise_deg: f64) -> Option<&'a Candidate> {
     let mut eligible = sorted.iter().filter(|c| c.eligible);
     let best = eligible.clone().next()?;
     if !best.flexible {
         return Some(best);
     }
-    let physical = eligible
-        .find(|c| !c.flexible && c.delta_bic < -BIC_THRESHOLD && c.rms_deg <= explained_deg);
+    let physical =
+        eligible.find(|c| !c.flexible && c.delta_bic < -BIC_THRESHOLD && c.rms_deg <= at_noise_deg);
     Some(physical.unwrap_or(best))
 }
 
@@ -464,8 +465,8 @@ pub fn verdict(
     let mut v = verdict_among(b, floor, sorted, remaining);
     // The best candidate that could not be chosen, when it ranked above the answer
     // (or nothing eligible counted): the user sees what it would have needed.
-    let explained_deg = EXPLAINED_NOISE_FACTOR * floor.deg.max(1e-6);
-    let chosen = answer(sorted, explained_deg)
+    let at_noise_deg = NOISE_LEVEL_FACTOR * floor.deg.max(1e-6);
+    let chosen = answer(sorted, at_noise_deg)
         .filter(|c| c.delta_bic < -BIC_THRESHOLD)
         .and_then(|a| sorted.iter().position(|c| c.effect == a.effect));
     let passed = sorted
@@ -502,7 +503,7 @@ fn verdict_among(
     let noise = floor.deg.max(1e-6);
     let source = floor.source;
     let explained_by = |rms: f64| rms <= EXPLAINED_NOISE_FACTOR * noise;
-    match answer(sorted, EXPLAINED_NOISE_FACTOR * noise) {
+    match answer(sorted, NOISE_LEVEL_FACTOR * noise) {
         Some(best) if best.delta_bic < -BIC_THRESHOLD => {
             let at_noise = |rms: f64| rms <= NOISE_LEVEL_FACTOR * noise;
             let ambiguous: Vec<String> = sorted

@@ -178,3 +178,29 @@ impl EffectsConfig {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parsed(text: &str) -> Result<EffectsConfig, String> {
+        parse(&text.parse::<toml::Table>().unwrap())
+    }
+
+    #[test]
+    fn a_model_file_declares_an_effects_class_and_an_expression_torque_is_active_by_default() {
+        let spring = "[knee_spring]\nknee = \"-k*(sigma-phi)\"\nclass = \"passive\"\n\
+                      [knee_spring.params]\nk = { lower = 0.0, upper = 100.0 }\n";
+        let cfg = parsed(spring).unwrap();
+        assert_eq!(cfg.user[0].class(), EffectClass::Passive);
+        let burst = spring.replace("class = \"passive\"\n", "");
+        let cfg = parsed(&burst).unwrap();
+        assert_eq!(cfg.user[0].class(), EffectClass::Active);
+        let wrong = spring.replace("passive", "muscular");
+        let e = parsed(&wrong).unwrap_err();
+        assert_eq!(
+            e,
+            "[effects.knee_spring] class 'muscular' is not an effect class (allowed: passive, measurement, active)"
+        );
+    }
+}
