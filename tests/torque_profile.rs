@@ -123,3 +123,60 @@ fn a_swing_too_short_for_a_profile_gets_none_and_says_why() {
         );
     }
 }
+
+/// What a torque the diagnosis took resembles, held against the passive templates
+/// along the fitted motion: a knee spring's own torque is read as a knee spring (not
+/// as the two-regressor mass template, which a smooth swing also nearly fits); a hip
+/// pulse fitted to a hidden hip flexor burst has no passive signature and is read as
+/// muscle action, a hip flexor, around the burst's time.
+#[test]
+fn a_spring_torque_looks_like_a_spring_and_a_pulse_over_a_burst_like_muscle_action() {
+    use walkcycle::diagnose::resemblance::{Joint, Signature, resemblance};
+    use walkcycle::fit::with_effect;
+    let fitted = |hidden: ActiveEffect, taken: &str| {
+        let mut s = Synthesis::trial_like();
+        s.effects = vec![hidden];
+        s.seed = 3;
+        let base = s.baseline_problem().unwrap();
+        let base_fit = fit(&base, Method::LevenbergMarquardt).unwrap();
+        let p = with_effect(&base, &base_fit.fitted, builtin(taken).unwrap());
+        let r = fit(&p, Method::LevenbergMarquardt).unwrap();
+        resemblance(&p, &r, p.effects.len() - 1).unwrap()
+    };
+    let spring = ActiveEffect::with_value(builtin("knee_stiffness").unwrap(), 5.0).unwrap();
+    let r = fitted(spring, "knee_stiffness");
+    assert_eq!(r.joint, Joint::Knee, "{r:?}");
+    assert!(
+        matches!(r.signature, Signature::Spring { r } if r >= 0.9),
+        "{}",
+        r.message
+    );
+    assert!(
+        r.message.starts_with("looks like a knee spring (r "),
+        "{}",
+        r.message
+    );
+    let r = fitted(hip_burst(), "hip_pulse");
+    assert_eq!(r.joint, Joint::Hip);
+    let Signature::MuscleAction {
+        flexor,
+        from_pct,
+        to_pct,
+    } = r.signature
+    else {
+        panic!("{}", r.message)
+    };
+    // The burst: 5 N m centred at 0.15 s, 0.06 s wide, in a 0.39 s record.
+    assert!(flexor, "{}", r.message);
+    let centre_pct = 100.0 * 0.15 / 0.392;
+    assert!(
+        from_pct < centre_pct && centre_pct < to_pct && to_pct - from_pct < 60.0,
+        "{}",
+        r.message
+    );
+    assert!(
+        r.message.contains("muscle action, hip flexor"),
+        "{}",
+        r.message
+    );
+}
