@@ -5,15 +5,18 @@
 //! add = ["knee_viscosity"]          # effects included in the model (the baseline)
 //! [effects.knee_spring_damper]      # a user effect: available to --add and diagnose
 //! knee = "-k*(sigma-phi) - c*(sigma_dot-phi_dot)"
+//! class = "passive"                 # passive, measurement or active (the default)
 //! [effects.knee_spring_damper.params]
 //! k = { start = 1.0, lower = 0.0, upper = 500.0, off = 0.0, unit = "N m/rad", plausible = [0.0, 100.0] }
 //! c = { start = 0.1, lower = 0.0, upper = 20.0, off = 0.0, unit = "N m s" }
 //! ```
 //!
 //! `plausible` (optional, default the bounds) is the range a human body makes
-//! plausible: a fit outside it is flagged.
+//! plausible: a fit outside it is flagged and cannot be a diagnosis's answer.
+//! `class` (optional) says what the torque stands for: an expression torque is an
+//! active torque (muscle action) unless the file declares it passive mechanics.
 
-use super::{Effect, ExpressionEffect, builtin, builtin_names};
+use super::{Effect, EffectClass, ExpressionEffect, builtin, builtin_names};
 use std::sync::Arc;
 
 /// Effects named or defined by a model file.
@@ -124,18 +127,19 @@ pub fn parse(table: &toml::Table) -> Result<EffectsConfig, String> {
             }
         }
         for k in t.keys() {
-            if !["hip", "knee", "params"].contains(&k.as_str()) {
+            if !["hip", "knee", "params", "class"].contains(&k.as_str()) {
                 return Err(format!(
-                    "[effects.{key}] unknown key '{k}' (known: hip, knee, params)"
+                    "[effects.{key}] unknown key '{k}' (known: hip, knee, params, class)"
                 ));
             }
         }
-        cfg.user.push(Arc::new(ExpressionEffect::new(
-            key,
-            text("hip")?,
-            text("knee")?,
-            params,
-        )?));
+        let class = match text("class")? {
+            None => EffectClass::Active,
+            Some(c) => EffectClass::parse(c).map_err(|e| format!("[effects.{key}] {e}"))?,
+        };
+        cfg.user.push(Arc::new(
+            ExpressionEffect::new(key, text("hip")?, text("knee")?, params)?.with_class(class),
+        ));
     }
     for n in &cfg.add {
         cfg.resolve(n)?;
@@ -172,5 +176,31 @@ impl EffectsConfig {
             .chain(self.user.iter().cloned())
             .filter(|e| !self.add.iter().any(|a| a == e.name()))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parsed(text: &str) -> Result<EffectsConfig, String> {
+        parse(&text.parse::<toml::Table>().unwrap())
+    }
+
+    #[test]
+    fn a_model_file_declares_an_effects_class_and_an_expression_torque_is_active_by_default() {
+        let spring = "[knee_spring]\nknee = \"-k*(sigma-phi)\"\nclass = \"passive\"\n\
+                      [knee_spring.params]\nk = { lower = 0.0, upper = 100.0 }\n";
+        let cfg = parsed(spring).unwrap();
+        assert_eq!(cfg.user[0].class(), EffectClass::Passive);
+        let burst = spring.replace("class = \"passive\"\n", "");
+        let cfg = parsed(&burst).unwrap();
+        assert_eq!(cfg.user[0].class(), EffectClass::Active);
+        let wrong = spring.replace("passive", "muscular");
+        let e = parsed(&wrong).unwrap_err();
+        assert_eq!(
+            e,
+            "[effects.knee_spring] class 'muscular' is not an effect class (allowed: passive, measurement, active)"
+        );
     }
 }
