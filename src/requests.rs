@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub mod inverse;
+pub mod trial_batch;
 pub use inverse::{InverseDynamicsRequest, InverseSwing, run_inverse_dynamics};
 
 /// What kind of failure a request met.
@@ -245,6 +246,9 @@ pub struct FitRequest {
     pub budget: Budget,
     /// A diagnosis's floor and stepwise path.
     pub diagnosis: DiagnoseOptions,
+    /// The swing itself, when a program hands it over as arrays rather than a file
+    /// (`data` is then its label): used instead of reading `data`.
+    pub measurement: Option<Measurement>,
 }
 
 impl FitRequest {
@@ -264,7 +268,32 @@ impl FitRequest {
             time_offset_s: 0.0,
             budget: Budget::default(),
             diagnosis: DiagnoseOptions::default(),
+            measurement: None,
         }
+    }
+
+    /// As [`from_json`](Self::from_json) (`diagnosis`: as
+    /// [`diagnosis_from_json`](Self::diagnosis_from_json)) over a model that a program
+    /// built (a model file, a preset, parameters set one by one) instead of the
+    /// options' `model_toml`; the options' `thesis_erratum`, when given, replaces the
+    /// model's errata, as `--thesis-erratum` replaces a model file's.
+    pub fn from_json_over(
+        model: ModelConfig,
+        data: &Path,
+        options_json: Option<&str>,
+        diagnosis: bool,
+    ) -> Result<Self, RequestError> {
+        let mut r = if diagnosis {
+            Self::diagnosis_from_json(data, options_json)?
+        } else {
+            Self::from_json(data, options_json)?
+        };
+        let errata = std::mem::take(&mut r.model.layout.errata);
+        r.model = model;
+        if !errata.is_empty() {
+            r.model.layout.errata = errata;
+        }
+        Ok(r)
     }
 
     /// A request from a JSON object of options (the C ABI's `options_json`):
@@ -448,6 +477,9 @@ impl FitRequest {
 
     /// The data: the CSV, or the swing of the trial.
     fn measurement(&self) -> Result<Measurement, RequestError> {
+        if let Some(m) = &self.measurement {
+            return Ok(m.clone());
+        }
         match self.swing {
             None => read_measurement_csv(&self.data).map_err(RequestError::data),
             Some(n) => {

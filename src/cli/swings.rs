@@ -7,15 +7,14 @@ use clap::Args;
 use serde_json::{Value, json};
 
 use crate::batch::BatchFile;
-use crate::data::AngleRoute;
-use crate::data::events::{EventSource, event_text};
+use crate::data::events::event_text;
 use crate::data::opensim::leg_name;
-use crate::data::swings::complete_swings;
 use crate::data::swings::{Swing, swing_measurement};
 use crate::data::{
     CutTrial, TrialOptions, is_trial_path, read_swings, write_measurement_csv_with_comments,
 };
 use crate::model::walker::Leg;
+use crate::requests::trial_batch::{self, TrialInput};
 
 /// How to read a whole trial and which of its swings to use.
 #[derive(Args, Debug, Clone, Default)]
@@ -54,37 +53,18 @@ pub struct TrialArgs {
 
 impl TrialArgs {
     pub fn options(&self) -> Result<TrialOptions, String> {
-        Ok(TrialOptions {
-            columns: self.columns.clone(),
-            events: self
-                .events
-                .as_deref()
-                .map(EventSource::parse)
-                .transpose()
-                .map_err(|e| format!("--events: {e}"))?,
+        TrialInput {
             grf: self.grf.clone(),
+            events: self.events.clone(),
+            columns: self.columns.clone(),
             markers: self.markers.clone(),
-            angles: match self.angles.as_deref() {
-                None | Some("auto") => AngleRoute::Auto,
-                Some("markers") => AngleRoute::Markers,
-                Some("plugin_gait") => AngleRoute::PluginGaitAngles,
-                Some(other) => {
-                    return Err(format!(
-                        "--angles '{other}': expected markers or plugin_gait"
-                    ));
-                }
-            },
-            ..Default::default()
-        })
+            angles: self.angles.clone(),
+        }
+        .options()
     }
 
     pub fn legs(&self) -> Result<Vec<Leg>, String> {
-        match self.leg.as_str() {
-            "l" | "left" => Ok(vec![Leg::Left]),
-            "r" | "right" => Ok(vec![Leg::Right]),
-            "both" => Ok(vec![Leg::Left, Leg::Right]),
-            other => Err(format!("--leg '{other}': expected l, r or both")),
-        }
+        trial_batch::legs(&self.leg)
     }
 
     /// Refuse trial flags given with a one-swing CSV.
@@ -286,31 +266,14 @@ pub fn trial_files(
     };
     let options = t.options()?;
     let legs = t.legs()?;
-    let cut = read_swings(path, &options).map_err(|e| e.to_string())?;
-    let numbers: Vec<usize> = match t.swing.as_deref() {
-        None | Some("all") => complete_swings(&cut.trial, &cut.swings, &legs, cut.events.source)
-            .map_err(|e| e.to_string())?
-            .iter()
-            .map(|s| s.number)
-            .collect(),
-        Some(n) => {
-            let n: usize = n
-                .parse()
-                .map_err(|_| format!("--swing '{n}': expected a swing number or all"))?;
-            let s = cut.swings.iter().find(|s| s.number == n).ok_or_else(|| {
-                format!(
-                    "--swing {n}: {} has {} swings (see `walkcycle swings`)",
-                    path.display(),
-                    cut.swings.len()
-                )
-            })?;
-            if let Some(d) = &s.defect {
-                return Err(format!("--swing {n}: {} cannot be used: {d}", s.label()));
-            }
-            vec![n]
-        }
+    let swing = match t.swing.as_deref() {
+        None | Some("all") => None,
+        Some(n) => Some(
+            n.parse()
+                .map_err(|_| format!("--swing '{n}': expected a swing number or all"))?,
+        ),
     };
-    let files = numbers.iter().map(|&n| BatchFile::swing(path, n)).collect();
+    let files = trial_batch::trial_batch_files(path, &options, &legs, swing)?;
     Ok(Some((files, options)))
 }
 

@@ -32,6 +32,7 @@ mod markers;
 pub mod opensim;
 pub mod plausibility;
 mod plugin_gait;
+mod series;
 pub mod storage;
 pub mod swings;
 mod trc;
@@ -45,6 +46,7 @@ pub use markers::{
     kinematics_from_centres,
 };
 pub use plugin_gait::{MOMENT_CONVENTION, PluginGaitError};
+pub use series::SeriesError;
 pub use trc::{TrcError, TrcMarkers, parse_trc, read_trc, read_trc_markers, trial_from_trc};
 
 pub use csv::{

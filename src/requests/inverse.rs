@@ -32,6 +32,9 @@ pub struct InverseDynamicsRequest {
     /// One swing of the trial (its number in `walkcycle swings`); None: every complete
     /// swing of `legs`.
     pub swing: Option<usize>,
+    /// The swing itself, when a program hands it over as arrays rather than a file
+    /// (`data` is then its label): used instead of reading `data`.
+    pub measurement: Option<Measurement>,
 }
 
 /// The keys `wc_inverse_dynamics_json`'s options may hold.
@@ -55,6 +58,7 @@ impl InverseDynamicsRequest {
             added_mass: Vec::new(),
             trial: TrialOptions::default(),
             swing: None,
+            measurement: None,
         }
     }
 
@@ -202,10 +206,13 @@ pub fn run_inverse_dynamics(
     }
     let effects = req.model.active_effects(|p| p.off);
     let model = ModelUnderTest::new(&under, &effects).map_err(inverse_error)?;
-    let (source, swings) = if is_trial_path(&req.data) {
+    let (source, swings) = if req.measurement.is_none() && is_trial_path(&req.data) {
         trial_swings(req, &model)?
     } else {
-        let m = read_measurement_csv(&req.data).map_err(|e| RequestError::data(e))?;
+        let m = match &req.measurement {
+            Some(m) => m.clone(),
+            None => read_measurement_csv(&req.data).map_err(|e| RequestError::data(e))?,
+        };
         let leg = if req.legs == [Leg::Left] {
             Leg::Left
         } else {

@@ -1,0 +1,557 @@
+"""walkcycle: a mechanistic model of the human walking cycle held against measured
+joint angles -- fit it, diagnose what it misses, compute the joint torques a swing
+implies.
+
+The same request layer as the ``walkcycle`` command line answers every call, so a
+result's ``to_dict()`` is exactly the JSON document the CLI prints with ``--json``
+(floats bit for bit). Angles are absolute, from the vertical, counter-clockwise
+positive, in radians: theta (stance leg), sigma (swing thigh), phi (swing shank);
+time in seconds; torques in N m; RMS errors in degrees (``_deg`` in the name).
+
+Long calls release the GIL, stop after ``max_seconds`` (``BudgetExhaustedError``)
+and return at once on Ctrl-C (``KeyboardInterrupt``; the computation then ends in
+the background within its budget).
+
+    >>> import walkcycle
+    >>> r = walkcycle.fit("data/thesis/trial02.csv", free=["b3"])
+    >>> round(r.rms_deg, 2) < 5
+    True
+
+Many files on a Dask cluster: :mod:`walkcycle.cohort`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _walkcycle as _native
+from ._walkcycle import (
+    BadDataError,
+    BudgetExhaustedError,
+    FitFailedError,
+    ImplausibleDataError,
+    ModelFileError,
+    OptionError,
+    WalkcycleError,
+)
+
+__all__ = [
+    "Model",
+    "Swing",
+    "Trial",
+    "Result",
+    "FitResult",
+    "Diagnosis",
+    "InverseDynamics",
+    "BatchResult",
+    "read_trial",
+    "fit",
+    "diagnose",
+    "inverse_dynamics",
+    "WalkcycleError",
+    "OptionError",
+    "BadDataError",
+    "ImplausibleDataError",
+    "BudgetExhaustedError",
+    "ModelFileError",
+    "FitFailedError",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+class Model:
+    """A walker: parameters, layout, bodies and effects, as a model file says.
+
+    ``Model()`` is the default walker (the thesis's, with physical impact laws);
+    ``Model(preset="realistic-segments")`` a built-in model file;
+    ``Model(file="walker.toml")`` a model file; ``Model(toml="[params]\\nb3 = 0.05")``
+    TOML text. Given together, they apply in that order. A ``[thesis]`` erratum in
+    TOML text is refused: ask with ``thesis_erratum=["stance_gravity"]`` in the call.
+
+    Models are values: :meth:`with_param` returns a new one. They pickle (the
+    recipe is sent, and rebuilt where it is unpickled), so a Dask worker gets them.
+    """
+
+    __slots__ = ("_recipe", "_native")
+
+    def __init__(
+        self,
+        preset: Optional[str] = None,
+        file: Optional[PathLike] = None,
+        toml: Optional[str] = None,
+    ) -> None:
+        file = None if file is None else os.fspath(file)
+        self._recipe = (preset, file, toml, ())
+        self._native = _native.Model(preset, file, toml)
+
+    @classmethod
+    def _rebuild(cls, preset, file, toml, params) -> "Model":
+        m = cls(preset, file, toml)
+        for name, value in params:
+            m = m.with_param(name, value)
+        return m
+
+    def __reduce__(self):
+        return (Model._rebuild, self._recipe)
+
+    def with_param(self, name: str, value: float) -> "Model":
+        """A copy with one parameter set: a walker parameter by its table name
+        (``b3`` in N m s; :meth:`params` lists names, units and allowed ranges) or an
+        effect's ``EFFECT.PARAM`` (``hip_torque.tau_nm``), which includes the effect."""
+        m = object.__new__(Model)
+        m._native = self._native.with_param(name, float(value))
+        p, f, t, params = self._recipe
+        m._recipe = (p, f, t, params + ((name, float(value)),))
+        return m
+
+    def params(self) -> list:
+        """The walker's parameters, each a dict with ``name``, ``value`` (this
+        model's), ``default``, ``unit``, ``allowed`` (the range) and ``description``."""
+        return self._native.params()
+
+    def __repr__(self) -> str:
+        return repr(self._native)
+
+
+def _native_model(model: Optional[Model]):
+    if model is None:
+        return None
+    if not isinstance(model, Model):
+        raise OptionError(f"model: expected a walkcycle.Model, got {type(model).__name__}")
+    return model._native
+
+
+def _series(name: str, x: Any, scale: float = 1.0) -> np.ndarray:
+    """A 1-D float64 copy of an array-like, or BadDataError naming it."""
+    try:
+        a = np.array(x, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as e:
+        raise BadDataError(f"{name}: not an array of numbers ({e})") from None
+    if a.ndim != 1:
+        raise BadDataError(f"{name}: expected a 1-D array, got shape {a.shape}")
+    return a * scale if scale != 1.0 else a
+
+
+class Swing:
+    """One measured swing, toe-off to heel strike: ``time_s`` (s), ``theta``,
+    ``sigma``, ``phi`` (rad) as NumPy arrays.
+
+    A swing of a :class:`Trial` also knows where it came from (``path``, ``number``,
+    ``leg``), so fitting it is the same request as ``walkcycle fit --data TRIAL
+    --swing N``; a swing from :meth:`from_arrays` is fitted from its arrays.
+    """
+
+    def __init__(self, time_s, theta, sigma, phi, *, label="arrays", number=None,
+                 leg=None, path=None, trial_options=None, defect=None):
+        self.time_s = time_s
+        self.theta = theta
+        self.sigma = sigma
+        self.phi = phi
+        self.label = label
+        self.number = number
+        self.leg = leg
+        self.path = path
+        self.defect = defect
+        self._trial_options = trial_options
+
+    @classmethod
+    def from_arrays(cls, time_s, theta, sigma, phi, degrees: bool = False,
+                    label: str = "arrays") -> "Swing":
+        """A swing from array-likes (NumPy, pandas, lists): time in seconds, the three
+        absolute angles in radians (``degrees=True``: in degrees). Checked as a CSV
+        file is -- equal lengths, at least 10 samples, finite numbers, time strictly
+        increasing -- else :class:`BadDataError` naming the array and the sample."""
+        scale = np.pi / 180.0 if degrees else 1.0
+        t = _series("time_s", time_s)
+        a, b, c = (_series(n, x, scale) for n, x in
+                   (("theta", theta), ("sigma", sigma), ("phi", phi)))
+        _native.measurement_check(label, t, a, b, c)
+        return cls(t, a, b, c, label=label)
+
+    def _data(self):
+        """What the request layer reads: the trial swing by number, or the arrays."""
+        if self.path is not None and self.number is not None:
+            return os.fspath(self.path), self.number, self._trial_options
+        if self.time_s is None:
+            raise BadDataError(f"{self.label}: this swing has no samples ({self.defect})")
+        return (self.label, self.time_s, self.theta, self.sigma, self.phi), None, None
+
+    def to_csv(self, path: Optional[PathLike] = None) -> str:
+        """The swing as a joint-angle CSV (``time_s,theta_deg,sigma_deg,phi_deg``, the
+        format ``walkcycle fit --data`` reads); written to ``path`` when given."""
+        text = _native.swing_csv(self.label, self.time_s, self.theta, self.sigma, self.phi)
+        if path is not None:
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(text)
+        return text
+
+    def __len__(self) -> int:
+        return 0 if self.time_s is None else len(self.time_s)
+
+    def __repr__(self) -> str:
+        return f"Swing({self.label!r}, {len(self)} samples)"
+
+
+class Trial:
+    """A whole walking trial read by :func:`read_trial`: ``time_s`` (s), per leg
+    (``legs["left"]``, ``legs["right"]``) the segment angles ``leg_rad``,
+    ``thigh_rad``, ``shank_rad`` (rad, from the vertical) and ``valid``; the gait
+    ``events`` (dicts with ``leg``, ``kind``, ``time_s``), ``subject`` segments where
+    the markers give them, and ``swings`` (every swing, complete or not: see
+    ``Swing.defect``)."""
+
+    def __init__(self, d: Mapping[str, Any], path: str, leg: str, options: dict):
+        self.path = path
+        self.format = json.loads(d["format"])
+        self.rate_hz = d["rate_hz"]
+        self.time_s = d["time_s"]
+        self.angles_from = json.loads(d["angles_from"])
+        self.events_from = json.loads(d["events_from"])
+        self.events = json.loads(d["events"])
+        self.subject = json.loads(d["subject"])
+        self.notes = list(d["notes"])
+        self.legs = d["legs"]
+        self.leg = leg
+        self._options = options
+        self.swings = [
+            Swing(s.get("time_s"), s.get("theta"), s.get("sigma"), s.get("phi"),
+                  label=f"{path} swing {s['number']}", number=s["number"],
+                  leg=json.loads(s["leg"]), path=path, trial_options=options,
+                  defect=s["defect"] or s.get("error"))
+            for s in d["swings"]
+        ]
+
+    def complete_swings(self) -> list:
+        """The swings a fit or diagnosis of the whole trial takes (those of ``leg``
+        without defects), in order."""
+        files = json.loads(_native.trial_files(self.path, self.leg, None, self._options))
+        numbers = {f["swing"] for f in files}
+        return [s for s in self.swings if s.number in numbers]
+
+    def __repr__(self) -> str:
+        return f"Trial({self.path!r}, {len(self.time_s)} samples, {len(self.swings)} swings)"
+
+
+def _trial_options(grf, events, markers, columns, angles) -> dict:
+    opts = {"grf": grf, "events": events, "markers": markers, "columns": columns,
+            "angles": angles}
+    return {k: os.fspath(v) for k, v in opts.items() if v is not None}
+
+
+def read_trial(path: PathLike, grf: Optional[PathLike] = None, leg: str = "both",
+               events: Optional[str] = None, markers: Optional[str] = None,
+               columns: Optional[str] = None, angles: Optional[str] = None) -> Trial:
+    """Read a whole trial (C3D, OpenSim ``.mot``/``.sto``/``.trc``), find its gait
+    events and cut its swings, as ``walkcycle swings`` does.
+
+    ``grf``: an OpenSim ground-reaction file (force plates for the events);
+    ``leg``: ``"l"``, ``"r"`` or ``"both"`` (the swings fits and diagnoses of the
+    trial take); ``events``: ``"file"``, ``"force_plates"`` or ``"kinematics"``;
+    ``markers``: a marker mapping ``left_hip=GTG,...``; ``columns``: OpenSim
+    coordinate names ``KEY=COLUMN,...``; ``angles``: ``"markers"`` or
+    ``"plugin_gait"`` (C3D). Raises :class:`BadDataError` for a file that cannot be
+    read, :class:`OptionError` for a bad option."""
+    path = os.fspath(path)
+    options = _trial_options(grf, events, markers, columns, angles)
+    return Trial(_native.read_trial(path, options), path, leg, options)
+
+
+class Result:
+    """A request's answer: the JSON document as attributes (``r.rms_deg``), lists of
+    numbers as NumPy arrays where named below, and :meth:`to_dict` for exactly the
+    document the CLI prints with ``--json``."""
+
+    _arrays: Sequence[str] = ()
+
+    def __init__(self, text: str):
+        self._doc = json.loads(text)
+
+    def to_dict(self) -> dict:
+        """The JSON document, exactly as the CLI's ``--json`` prints it (a copy)."""
+        return json.loads(json.dumps(self._doc))
+
+    def to_json(self) -> str:
+        """The document as pretty JSON text (two-space indent, as the CLI)."""
+        return json.dumps(self._doc, indent=2)
+
+    def __getattr__(self, name: str):
+        doc = self.__dict__.get("_doc", {})
+        if name not in doc:
+            raise AttributeError(name)
+        v = doc[name]
+        return np.asarray(v, dtype=np.float64) if name in self._arrays and v is not None else v
+
+    def __dir__(self):
+        return sorted(set(super().__dir__()) | set(self._doc))
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._doc.get('schema', '')})"
+
+
+class FitResult(Result):
+    """A fit (schema walkcycle.fit/1): ``rms_deg``, ``rms_deg_by_channel``,
+    ``initial_state`` and ``params`` (each ``value``, ``stderr``, ``unit``: SI),
+    ``converged``, ``bic``, ``knee_lock_t_s`` and ``heel_strike_t_s`` (s); as NumPy
+    arrays ``q0_rad`` and ``qdot0_rad_s`` (the fitted toe-off state) and
+    ``correlation`` (of the free parameters). With ``add``: the baseline's
+    ``baseline_rms_deg`` and ``delta_bic``."""
+
+    _arrays = ("q0_rad", "qdot0_rad_s", "correlation")
+
+
+class Diagnosis(Result):
+    """A diagnosis (schema walkcycle.diagnosis/2): ``verdict`` (``status``,
+    ``effect``, ``message``), ``baseline`` (``rms_deg``, ...), ``candidates`` (best
+    first, each with ``effect``, ``rms_deg``, ``delta_bic``), with ``stepwise=True``
+    the path in ``stepwise``."""
+
+
+class InverseDynamics(Result):
+    """Inverse dynamics (schema walkcycle.inverse_dynamics/1): per swing in
+    ``swings`` the ``time_s`` and ``torque_nm`` / ``remainder_nm`` (``hip``,
+    ``knee``, ``ankle``; N m, positive flexes the joint). :meth:`torques` gives them as
+    NumPy arrays."""
+
+    def torques(self, index: int = 0) -> dict:
+        """Swing ``index``'s time (s) and joint torques (N m) as NumPy arrays:
+        ``{"time_s", "hip", "knee", "ankle"}``."""
+        s = self._doc["swings"][index]
+        out = {"time_s": np.asarray(s["time_s"], dtype=np.float64)}
+        for j, v in s["torque_nm"].items():
+            out[j] = np.asarray(v, dtype=np.float64)
+        return out
+
+
+class BatchResult:
+    """A batch over files or a trial's swings: ``summary`` (the document the CLI
+    writes as ``summary.json``; :meth:`summary_json` its exact text, :meth:`summary_csv`
+    ``summary.csv``) and ``results`` (each file's document by its result name, as in
+    the CLI's ``--out-dir``)."""
+
+    def __init__(self, table_json: str, documents: Mapping[str, str]):
+        self._table = table_json
+        self.summary = json.loads(table_json)
+        self.results = {name: json.loads(text) for name, text in documents.items()}
+
+    def summary_json(self) -> str:
+        """``summary.json``, byte for byte as the CLI writes it."""
+        return self._table
+
+    def summary_csv(self) -> str:
+        """``summary.csv``, as the CLI writes it."""
+        return _native.table_csv(self._table)
+
+    @property
+    def rows(self) -> list:
+        return self.summary["rows"]
+
+    def __repr__(self) -> str:
+        failed = sum(1 for r in self.rows if r["status"] != "ok")
+        return f"BatchResult({len(self.rows)} rows, {failed} failed)"
+
+
+def _options(**kw) -> str:
+    """The request layer's options JSON, leaving out what is at its default."""
+    out = {}
+    for k, v in kw.items():
+        if v is None or v is False or (isinstance(v, (list, tuple)) and not v):
+            continue
+        out[k] = list(v) if isinstance(v, (list, tuple)) else v
+    return json.dumps(out)
+
+
+def _names(x: Union[str, Iterable[str], None]) -> list:
+    if x is None:
+        return []
+    if isinstance(x, str):
+        return [n for n in x.split(",") if n.strip()]
+    return [str(n) for n in x]
+
+
+def _common(added_mass, anchor_toe_off, accept_implausible, time_offset_s, max_seconds,
+            thesis_erratum) -> dict:
+    return dict(added_mass=list(added_mass), anchor_toe_off=anchor_toe_off,
+                accept_implausible=accept_implausible,
+                time_offset_s=float(time_offset_s) or None,
+                max_seconds=None if max_seconds == 60.0 else float(max_seconds),
+                thesis_erratum=list(thesis_erratum))
+
+
+def _fit_options(free, add, method, added_mass, fix_initial_state, anchor_toe_off,
+                 accept_implausible, time_offset_s, max_seconds, thesis_erratum) -> str:
+    """A fit's options JSON (the keys of the C ABI's wc_fit_json)."""
+    return _options(free=_names(free), add=_names(add),
+                    method=None if method == "lm" else method,
+                    fix_initial_state=fix_initial_state,
+                    **_common(added_mass, anchor_toe_off, accept_implausible, time_offset_s,
+                              max_seconds, thesis_erratum))
+
+
+def _diagnose_options(stepwise, added_mass, anchor_toe_off, noise_deg, filtered, max_effects,
+                      accept_implausible, time_offset_s, max_seconds, thesis_erratum) -> str:
+    """A diagnosis's options JSON (the keys of wc_diagnose_options_json)."""
+    return _options(noise_deg=noise_deg, filtered=filtered, stepwise=stepwise,
+                    max_effects=max_effects,
+                    **_common(added_mass, anchor_toe_off, accept_implausible, time_offset_s,
+                              max_seconds, thesis_erratum))
+
+
+def _whole_trial(data) -> Optional[tuple]:
+    """(path, leg, swing, options) when ``data`` is a whole trial (a Trial, or the
+    path of a .c3d/.mot/.sto/.trc file)."""
+    if isinstance(data, Trial):
+        return data.path, data.leg, data._options
+    if isinstance(data, (str, os.PathLike)) and _native.is_trial_path(os.fspath(data)):
+        return os.fspath(data), "both", {}
+    return None
+
+
+def _run(kind: str, native_call, data, model, options: str, leg: str, swing):
+    trial = _whole_trial(data)
+    if trial is not None:
+        path, trial_leg, topts = trial
+        files = _native.trial_files(path, leg if leg != "both" else trial_leg, swing, topts)
+        table, docs = _native.batch_shard(kind, files, 0, 1, _native_model(model), options, topts)
+        return BatchResult(table, dict(docs))
+    if isinstance(data, Swing):
+        d, number, topts = data._data()
+        return native_call(d, _native_model(model), options, number, topts)
+    if isinstance(data, (str, os.PathLike)):
+        return native_call(os.fspath(data), _native_model(model), options, None, None)
+    raise OptionError(
+        f"data: expected a CSV path, a trial path, a Trial or a Swing, got {type(data).__name__}")
+
+
+def fit(data, free: Union[str, Iterable[str], None] = None,
+        add: Union[str, Iterable[str], None] = None, *, model: Optional[Model] = None,
+        method: str = "lm", added_mass: Iterable[str] = (), fix_initial_state: bool = False,
+        anchor_toe_off: bool = False, accept_implausible: bool = False,
+        time_offset_s: float = 0.0, max_seconds: float = 60.0,
+        thesis_erratum: Iterable[str] = (), leg: str = "both",
+        swing: Optional[int] = None):
+    """Fit the model's toe-off state (and the ``free`` parameters) to a measured
+    swing: the same request as ``walkcycle fit``.
+
+    data
+        A joint-angle CSV path (``time_s`` and ``theta/sigma/phi`` in ``_deg`` or
+        ``_rad``), a :class:`Swing` (from a trial or :meth:`Swing.from_arrays`), or a
+        whole trial (a :class:`Trial` or a .c3d/.mot/.sto/.trc path: every complete
+        swing of ``leg``, or swing number ``swing``, as a batch: a
+        :class:`BatchResult`).
+    free
+        Walker parameters fitted besides the toe-off state (``["b3", "M3_frac"]``;
+        :meth:`Model.params` lists them).
+    add
+        Effects to add (``["knee_viscosity"]``): the result then reports the
+        baseline too (``baseline_rms_deg``, ``delta_bic``).
+    model
+        The walker (default: :class:`Model()`).
+    method
+        ``"lm"`` (bounded Levenberg-Marquardt) or ``"simplex"`` (Nelder-Mead).
+    added_mass
+        Known added point masses ``SEGMENT:MASS@POSITION[:LEG]``, e.g.
+        ``"shank:1lb@ankle"`` (kg or lb; position a fraction from the proximal joint).
+    fix_initial_state
+        Hold the toe-off state at the first sample and its slope.
+    anchor_toe_off
+        Tie the toe-off state to the toe on the floor.
+    accept_implausible
+        Take data that break the plausibility rules (each result then warns).
+    time_offset_s
+        Seconds added to every time stamp.
+    max_seconds
+        Wall-clock budget (s); past it :class:`BudgetExhaustedError`.
+    thesis_erratum
+        Errors of the thesis's program to reproduce (``["stance_gravity"]``; not
+        physics).
+
+    Returns a :class:`FitResult` (``to_dict()`` is ``walkcycle fit --json``'s
+    document). Raises :class:`BadDataError`, :class:`ImplausibleDataError`,
+    :class:`OptionError`, :class:`BudgetExhaustedError`, :class:`FitFailedError`.
+    """
+    options = _fit_options(free, add, method, added_mass, fix_initial_state, anchor_toe_off,
+                           accept_implausible, time_offset_s, max_seconds, thesis_erratum)
+    out = _run("fit", _native.fit_json, data, model, options, leg, swing)
+    return out if isinstance(out, BatchResult) else FitResult(out)
+
+
+def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
+             added_mass: Iterable[str] = (), anchor_toe_off: bool = False,
+             noise_deg: Optional[float] = None, filtered: bool = False,
+             max_effects: Optional[int] = None, accept_implausible: bool = False,
+             time_offset_s: float = 0.0, max_seconds: float = 60.0,
+             thesis_erratum: Iterable[str] = (), leg: str = "both",
+             swing: Optional[int] = None):
+    """Diagnose a measured swing: fit the baseline and every candidate effect and say
+    which physical effect is missing, as ``walkcycle diagnose`` does.
+
+    data
+        As for :func:`fit` (a whole trial gives a :class:`BatchResult` over its swings,
+        the CLI's ``summary.json`` and each swing's diagnosis).
+    stepwise
+        Forward selection: add the best effect while it lowers BIC by more than 10 and
+        the error is above the floor; the path in ``stepwise``.
+    max_effects
+        With ``stepwise``: at most this many effects (default 3).
+    noise_deg
+        The measurement's uncertainty (degrees, one standard deviation): the floor
+        the verdict judges against (default: estimated from the data).
+    filtered
+        The angles are filtered (inverse kinematics, Plug-in Gait): the marker-angle
+        floor.
+    model, added_mass, anchor_toe_off, accept_implausible, time_offset_s, max_seconds,
+    thesis_erratum
+        As for :func:`fit`; ``max_seconds`` covers the baseline and every candidate.
+
+    Returns a :class:`Diagnosis` (``to_dict()`` is ``walkcycle diagnose --json``'s
+    document) or, for a whole trial, a :class:`BatchResult`.
+    """
+    options = _diagnose_options(stepwise, added_mass, anchor_toe_off, noise_deg, filtered,
+                                max_effects, accept_implausible, time_offset_s, max_seconds,
+                                thesis_erratum)
+    out = _run("diagnose", _native.diagnose_json, data, model, options, leg, swing)
+    return out if isinstance(out, BatchResult) else Diagnosis(out)
+
+
+def inverse_dynamics(data, *, model: Optional[Model] = None, added_mass: Iterable[str] = (),
+                     cutoff_hz: float = 6.0, leg: str = "both", swing: Optional[int] = None,
+                     grf: Optional[PathLike] = None, events: Optional[str] = None):
+    """The joint torques (N m, positive flexes the joint) a measured swing implies
+    under the model, with the simulator's own equations: ``walkcycle
+    inverse-dynamics``.
+
+    data
+        A joint-angle CSV path, a :class:`Swing`, or a whole trial (a :class:`Trial`
+        or its path: every complete swing of ``leg``, or swing number ``swing``; a C3D
+        file with Plug-in Gait moments is compared with them in ``plugin_gait``).
+    cutoff_hz
+        The zero-lag 2nd-order Butterworth low-pass applied before differentiating
+        (Hz; 0: unfiltered).
+    grf, events
+        For a trial: the OpenSim ground-reaction file, the event source.
+
+    Returns an :class:`InverseDynamics` (``to_dict()`` is ``walkcycle
+    inverse-dynamics --json``'s document).
+    """
+    kw = dict(added_mass=list(added_mass), cutoff_hz=float(cutoff_hz))
+    if isinstance(data, Trial):
+        kw.update(leg=data.leg if leg == "both" else leg, swing=swing,
+                  grf=data._options.get("grf"), events=data._options.get("events"))
+        target = data.path
+    elif isinstance(data, Swing):
+        d, number, topts = data._data()
+        if number is not None:
+            kw.update(swing=number, grf=(topts or {}).get("grf"),
+                      events=(topts or {}).get("events"))
+        target = d
+    else:
+        kw.update(leg=None if leg == "both" else leg, swing=swing,
+                  grf=None if grf is None else os.fspath(grf), events=events)
+        target = os.fspath(data)
+    options = json.dumps({k: v for k, v in kw.items() if v is not None and v != []})
+    return InverseDynamics(_native.inverse_dynamics_json(target, _native_model(model), options))
