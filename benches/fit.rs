@@ -48,3 +48,20 @@ fn shoot_swing_through_knee_lock(bencher: divan::Bencher) {
     s.target_rad = end_configuration(&s, &truth.qdot0_rad_s).unwrap().0;
     bencher.bench(|| divan::black_box(shoot(&s).unwrap().iterations));
 }
+
+/// The whole fit request as every boundary makes it (read the CSV, fit, the JSON
+/// document as text): the in-process baseline of the Python package's
+/// `walkcycle.fit("data/thesis/trial02.csv")` (`python benches/python_fit.py`).
+#[divan::bench(sample_count = 20)]
+fn fit_trial2_request_document(bencher: divan::Bencher) {
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/thesis/trial02.csv"
+    ));
+    bencher.bench(|| {
+        let req = walkcycle::requests::FitRequest::from_json(path, None).unwrap();
+        let out = walkcycle::requests::run_fit(&req).unwrap();
+        let doc = walkcycle::requests::fit_document(&req, &out);
+        divan::black_box(serde_json::to_string_pretty(&doc).unwrap().len())
+    });
+}

@@ -308,7 +308,7 @@ class Diagnosis(Result):
     """A diagnosis (schema walkcycle.diagnosis/2): ``verdict`` (``status``,
     ``effect``, ``message``), ``baseline`` (``rms_deg``, ...), ``candidates`` (best
     first, each with ``effect``, ``rms_deg``, ``delta_bic``), with ``stepwise=True``
-    the path in ``stepwise``."""
+    the path in ``path`` (each step with ``effect``, ``rms_deg_before``, ``rms_deg_after``) ending at ``final_effects`` and ``final_rms_deg``."""
 
 
 class InverseDynamics(Result):
@@ -495,7 +495,7 @@ def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
         the CLI's ``summary.json`` and each swing's diagnosis).
     stepwise
         Forward selection: add the best effect while it lowers BIC by more than 10 and
-        the error is above the floor; the path in ``stepwise``.
+        the error is above the floor; the path in ``path``, the end in ``final_effects``.
     max_effects
         With ``stepwise``: at most this many effects (default 3).
     noise_deg

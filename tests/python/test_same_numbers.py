@@ -1,0 +1,105 @@
+"""The Python package and the CLI answer the same request with the same document:
+equal field by field, floats bit for bit."""
+
+import numpy as np
+
+import walkcycle
+from conftest import ROOT, assert_same_document, cli, cli_json
+
+TRIAL02 = "data/thesis/trial02.csv"
+IK = "data/opensim/subject01/subject01_walk_IK.mot"
+GRF = "data/opensim/subject01/subject01_walk_grf.mot"
+C3D = "data/c3d/Vicon_analysis.c3d"
+
+
+def test_fit_of_thesis_trial_2_is_the_clis_document():
+    for flags, kwargs in [
+        ((), {}),
+        (("--free", "b3,M3_frac"), {"free": ["b3", "M3_frac"]}),
+        (("--add", "knee_viscosity"), {"add": "knee_viscosity"}),
+    ]:
+        expected = cli_json("fit", "--data", TRIAL02, "--json", *flags)
+        got = walkcycle.fit(TRIAL02, **kwargs)
+        assert_same_document(got.to_dict(), expected)
+        # The attributes are the document's, with arrays as NumPy.
+        assert got.rms_deg == expected["rms_deg"]
+        assert isinstance(got.q0_rad, np.ndarray) and got.q0_rad.shape == (3,)
+
+
+def test_a_swing_from_arrays_is_fitted_as_its_csv_file():
+    # The CSV's degrees, converted as the CSV reader converts them.
+    rows = np.loadtxt(ROOT / TRIAL02, delimiter=",", skiprows=1)
+    header = (ROOT / TRIAL02).read_text().splitlines()[0].split(",")
+    col = {name: rows[:, i] for i, name in enumerate(header)}
+    swing = walkcycle.Swing.from_arrays(col["time_s"], col["theta_deg"], col["sigma_deg"],
+                                        col["phi_deg"], degrees=True, label=TRIAL02)
+    expected = cli_json("fit", "--data", TRIAL02, "--json", "--free", "b3")
+    assert_same_document(walkcycle.fit(swing, free="b3").to_dict(), expected)
+    # Written back and read by the CLI: the same swing.
+    assert swing.to_csv().startswith("time_s,theta_deg,sigma_deg,phi_deg\n")
+
+
+def test_stepwise_diagnosis_of_an_opensim_swing_has_the_clis_path_and_rms(tmp_path):
+    # One swing of the shared OpenSim trial (the whole trial takes minutes).
+    out = tmp_path / "cli"
+    cli("diagnose", "--data", IK, "--grf", GRF, "--swing", "3", "--stepwise",
+        "--max-effects", "2", "--out-dir", out)
+    trial = walkcycle.read_trial(IK, grf=GRF)
+    got = walkcycle.diagnose(trial, stepwise=True, max_effects=2, swing=3)
+    assert got.summary_json() == (out / "summary.json").read_text()
+    assert got.summary_csv() == (out / "summary.csv").read_text()
+    (name, doc), = got.results.items()
+    expected = __import__("json").loads((out / name).read_text())
+    assert_same_document(doc, expected)
+    # The path: each step lowers the RMS error, ending where the document says.
+    steps = doc["path"]
+    assert steps and all(s["rms_deg_after"] < s["rms_deg_before"] for s in steps)
+    assert steps[0]["rms_deg_before"] == doc["baseline"]["rms_deg"]
+    assert doc["final_rms_deg"] < doc["baseline"]["rms_deg"]
+    # The swing object itself names the same request.
+    swing3 = next(s for s in trial.swings if s.number == 3)
+    single = walkcycle.diagnose(swing3, stepwise=True, max_effects=2)
+    assert_same_document(single.to_dict(), expected)
+
+
+def test_inverse_dynamics_of_the_c3d_swings_is_the_clis_document():
+    expected = cli_json("inverse-dynamics", "--data", C3D, "--json")
+    got = walkcycle.inverse_dynamics(C3D)
+    assert_same_document(got.to_dict(), expected)
+    trial = walkcycle.read_trial(C3D)
+    assert_same_document(walkcycle.inverse_dynamics(trial).to_dict(), expected)
+    # Each swing as a trial swing: the same torques as the whole trial's.
+    first = expected["swings"][0]
+    swing = next(s for s in trial.swings if s.number == first["number"])
+    one = walkcycle.inverse_dynamics(swing)
+    assert_same_document(one.to_dict()["swings"][0], first)
+    t = one.torques()
+    assert t["hip"].shape == t["time_s"].shape and np.all(np.isfinite(t["knee"]))
+    # Plug-in Gait's moments are compared where the file has them.
+    assert "plugin_gait" in first
+
+
+def test_a_trial_reads_as_the_swings_command_lists_it():
+    listed = cli_json("swings", "--data", C3D, "--json")
+    trial = walkcycle.read_trial(C3D)
+    numbers = [s.number for s in trial.swings]
+    assert numbers == [s["number"] for s in listed["swings"]]
+    for s in trial.complete_swings():
+        assert s.defect is None
+        assert s.time_s.dtype == np.float64 and np.all(np.diff(s.time_s) > 0)
+        assert len(s.theta) == len(s.sigma) == len(s.phi) == len(s.time_s)
+
+
+def test_model_lists_parameters_and_refuses_bad_ones():
+    m = walkcycle.Model()
+    names = {p["name"]: p for p in m.params()}
+    assert names["b3"]["unit"] and "allowed" in names["b3"]
+    m2 = m.with_param("b3", 0.25)
+    assert {p["name"]: p["value"] for p in m2.params()}["b3"] == 0.25
+    assert {p["name"]: p["value"] for p in m.params()}["b3"] == names["b3"]["value"]
+    # A model changes the fit as --param changes the CLI's.
+    expected = cli_json("fit", "--data", TRIAL02, "--json", "--param", "b3=0.25")
+    assert_same_document(walkcycle.fit(TRIAL02, model=m2).to_dict(), expected)
+    preset = walkcycle.Model(preset="realistic-segments")
+    expected = cli_json("fit", "--data", TRIAL02, "--json", "--preset", "realistic-segments")
+    assert_same_document(walkcycle.fit(TRIAL02, model=preset).to_dict(), expected)
