@@ -30,6 +30,37 @@ def main():
         times.append(time.perf_counter() - t0)
     print(f"walkcycle.fit(trial02): median {statistics.median(times) * 1e3:.3f} ms, "
           f"min {min(times) * 1e3:.3f} ms over {len(times)} calls")
+    # What the boundary adds to the Rust work, piece by piece (each far shorter than a
+    # fit, so its minimum is robust to a busy machine): the options JSON and the
+    # wrapper, the worker thread with the GIL released (a request that fails at once,
+    # off the GIL), and parsing the document.
+    import json
+    from walkcycle import _walkcycle as native
+    text = native.fit_json(TRIAL02)
+
+    def best(f, n=2000):
+        out = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            f()
+            out.append(time.perf_counter() - t0)
+        return min(out)
+
+    def detached_noop():
+        try:
+            native.inverse_dynamics_json("no-such-file.csv")
+        except walkcycle.BadDataError:
+            pass
+
+    parts = {
+        "options JSON": best(lambda: walkcycle._fit_options(None, None, "lm", (), False, False,
+                                                            False, 0.0, 60.0, ())),
+        "thread, GIL released": best(detached_noop),
+        "document parsed": best(lambda: json.loads(text)),
+    }
+    total = sum(parts.values())
+    print("boundary overhead: " + ", ".join(f"{k} {v * 1e6:.0f} us" for k, v in parts.items())
+          + f"; total {total * 1e6:.0f} us = {100 * total / min(times):.1f} % of the fastest call")
     imports = []
     for _ in range(7):
         out = subprocess.run(
@@ -39,7 +70,7 @@ def main():
             capture_output=True, text=True, check=True)
         imports.append(float(out.stdout))
     print(f"import walkcycle: median {statistics.median(imports) * 1e3:.1f} ms, "
-          f"min {min(imports) * 1e3:.1f} ms (numpy included)")
+          f"min {min(imports) * 1e3:.1f} ms (NumPy is imported at first use)")
     wheels = [f for f in os.listdir(os.path.join(ROOT, "target", "wheels"))
               if f.startswith("walkcycle-")] if os.path.isdir(
         os.path.join(ROOT, "target", "wheels")) else []

@@ -23,10 +23,9 @@ Many files on a Dask cluster: :mod:`walkcycle.cohort`.
 from __future__ import annotations
 
 import json
+import math
 import os
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
-
-import numpy as np
 
 from . import _walkcycle as _native
 from ._walkcycle import (
@@ -126,8 +125,16 @@ def _native_model(model: Optional[Model]):
     return model._native
 
 
-def _series(name: str, x: Any, scale: float = 1.0) -> np.ndarray:
+def _np():
+    """NumPy, imported at first use: ``import walkcycle`` stays quick."""
+    import numpy
+
+    return numpy
+
+
+def _series(name: str, x: Any, scale: float = 1.0):
     """A 1-D float64 copy of an array-like, or BadDataError naming it."""
+    np = _np()
     try:
         a = np.array(x, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as e:
@@ -166,7 +173,7 @@ class Swing:
         absolute angles in radians (``degrees=True``: in degrees). Checked as a CSV
         file is -- equal lengths, at least 10 samples, finite numbers, time strictly
         increasing -- else :class:`BadDataError` naming the array and the sample."""
-        scale = np.pi / 180.0 if degrees else 1.0
+        scale = math.pi / 180.0 if degrees else 1.0
         t = _series("time_s", time_s)
         a, b, c = (_series(n, x, scale) for n, x in
                    (("theta", theta), ("sigma", sigma), ("phi", phi)))
@@ -284,7 +291,9 @@ class Result:
         if name not in doc:
             raise AttributeError(name)
         v = doc[name]
-        return np.asarray(v, dtype=np.float64) if name in self._arrays and v is not None else v
+        if name in self._arrays and v is not None:
+            return _np().asarray(v, dtype=float)
+        return v
 
     def __dir__(self):
         return sorted(set(super().__dir__()) | set(self._doc))
@@ -321,6 +330,7 @@ class InverseDynamics(Result):
         """Swing ``index``'s time (s) and joint torques (N m) as NumPy arrays:
         ``{"time_s", "hip", "knee", "ankle"}``."""
         s = self._doc["swings"][index]
+        np = _np()
         out = {"time_s": np.asarray(s["time_s"], dtype=np.float64)}
         for j, v in s["torque_nm"].items():
             out[j] = np.asarray(v, dtype=np.float64)
