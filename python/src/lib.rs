@@ -5,7 +5,7 @@
 //! the Python exception of its kind with the request layer's message. No physics and
 //! no parsing here.
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -22,6 +22,7 @@ use walkcycle::config::ModelConfig;
 use walkcycle::data::swings::swing_measurement;
 use walkcycle::data::{Measurement, read_swings, write_measurement_csv};
 use walkcycle::model::{PARAM_TABLE, Params};
+use walkcycle::requests::simulate::{SimulateRequest, gait_by_name, run_simulation};
 use walkcycle::requests::trial_batch::{TrialInput, legs, trial_batch_files};
 use walkcycle::requests::{
     FitRequest, InverseDynamicsRequest, RequestError, RequestErrorKind, fit_document,
@@ -412,6 +413,71 @@ fn inverse_dynamics_json(
     })
 }
 
+/// A simulation from the model's toe-off state (`gait`: `walk` or `thesis` replaces
+/// it): the summary JSON `walkcycle simulate --json` prints, and the trajectory's
+/// samples as arrays (`walkcycle simulate --out`'s columns).
+#[pyfunction]
+#[pyo3(signature = (model=None, gait=None, steps=1, t_end_s=60.0, tau_hip_nm=0.0, tau_knee_nm=0.0, sample_dt_s=1e-3))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    model: Option<PyRef<'_, Model>>,
+    gait: Option<&str>,
+    steps: usize,
+    t_end_s: f64,
+    tau_hip_nm: f64,
+    tau_knee_nm: f64,
+    sample_dt_s: f64,
+) -> PyResult<(String, Bound<'py, PyDict>)> {
+    let mut req = SimulateRequest::new(model_config(model.as_deref()));
+    if let Some(g) = gait {
+        req.model.gait = gait_by_name(g).map_err(OptionError::new_err)?;
+        req.model.gait_given = true;
+    }
+    req.steps = steps;
+    req.t_end_s = t_end_s;
+    req.tau_hip_nm = tau_hip_nm;
+    req.tau_knee_nm = tau_knee_nm;
+    req.sample_dt_s = sample_dt_s;
+    let out = detached(py, move || {
+        let out = run_simulation(&req)?;
+        Ok((pretty(&out.summary)?, out.samples))
+    })?;
+    let (summary, samples) = out;
+    let d = PyDict::new(py);
+    let column = |f: &dyn Fn(&walkcycle::cycle::Snapshot) -> f64| {
+        PyArray1::from_vec(py, samples.iter().map(f).collect())
+    };
+    let rows = |f: &dyn Fn(&walkcycle::cycle::Snapshot) -> Vec<f64>| {
+        let v: Vec<Vec<f64>> = samples.iter().map(f).collect();
+        PyArray2::from_vec2(py, &v).map_err(|e| WalkcycleError::new_err(e.to_string()))
+    };
+    d.set_item("t_s", column(&|s| s.t_s))?;
+    d.set_item(
+        "phase",
+        PyArray1::from_vec(py, samples.iter().map(|s| s.phase as u8).collect()),
+    )?;
+    d.set_item(
+        "stance_leg",
+        PyArray1::from_vec(py, samples.iter().map(|s| u8::from(s.stance_leg)).collect()),
+    )?;
+    d.set_item("q_rad", rows(&|s| s.q_rad.to_vec())?)?;
+    d.set_item("qdot_rad_s", rows(&|s| s.qdot_rad_s.to_vec())?)?;
+    d.set_item("energy_j", column(&|s| s.energy_j))?;
+    d.set_item("kinetic_j", column(&|s| s.kinetic_j))?;
+    d.set_item("potential_j", column(&|s| s.potential_j))?;
+    d.set_item("alpha_rad", column(&|s| s.alpha_rad))?;
+    d.set_item("hip_m", rows(&|s| s.hip_m.to_vec())?)?;
+    d.set_item("heel_m", rows(&|s| s.heel_m.to_vec())?)?;
+    d.set_item("toe_m", rows(&|s| s.toe_m.to_vec())?)?;
+    d.set_item("left_leg_rad", rows(&|s| s.leg_segments_rad()[0].to_vec())?)?;
+    d.set_item(
+        "right_leg_rad",
+        rows(&|s| s.leg_segments_rad()[1].to_vec())?,
+    )?;
+    Ok((summary, d))
+}
+
 /// A trial read and cut into swings: a dict of plain values and NumPy arrays.
 #[pyfunction]
 #[pyo3(signature = (path, trial=None))]
@@ -622,6 +688,7 @@ fn _walkcycle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit_json, m)?)?;
     m.add_function(wrap_pyfunction!(diagnose_json, m)?)?;
     m.add_function(wrap_pyfunction!(inverse_dynamics_json, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(read_trial, m)?)?;
     m.add_function(wrap_pyfunction!(trial_path, m)?)?;
     m.add_function(wrap_pyfunction!(expand_inputs, m)?)?;

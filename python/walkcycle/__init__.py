@@ -43,11 +43,13 @@ __all__ = [
     "Swing",
     "Trial",
     "Result",
+    "Simulation",
     "FitResult",
     "Diagnosis",
     "InverseDynamics",
     "BatchResult",
     "read_trial",
+    "simulate",
     "fit",
     "diagnose",
     "inverse_dynamics",
@@ -300,6 +302,60 @@ class Result:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self._doc.get('schema', '')})"
+
+
+class Simulation(Result):
+    """A simulation (schema walkcycle.simulation/1): ``events`` (each ``kind``,
+    ``t_s``, the state and energies before and after), ``steps`` (each step's
+    ``duration_s``, ``step_length_m``, energy books in J, ``cost_of_transport``),
+    ``effects``, ``end`` and ``warnings``; and the trajectory as NumPy arrays, one row
+    per sample: ``t_s`` (s), ``q_rad`` and ``qdot_rad_s`` (n, 3: theta, sigma, phi and
+    their rates, rad and rad/s; they swap legs at each heel strike), ``energy_j``,
+    ``kinetic_j``, ``potential_j`` (J), ``alpha_rad``, ``hip_m``, ``heel_m``,
+    ``toe_m`` (n, 2: x along the floor, y up, m), ``left_leg_rad`` and
+    ``right_leg_rad`` (n, 2: each physical leg's thigh and shank from the vertical),
+    ``phase`` and ``stance_leg`` (the CSV's codes)."""
+
+    def __init__(self, text: str, trajectory: Mapping[str, Any]):
+        super().__init__(text)
+        self.trajectory = dict(trajectory)
+        for k, v in trajectory.items():
+            setattr(self, k, v)
+
+
+def simulate(model: Optional[Model] = None, gait: Optional[str] = None, steps: int = 1,
+             params: Optional[Mapping[str, float]] = None, *, t_end_s: float = 60.0,
+             tau_hip_nm: float = 0.0, tau_knee_nm: float = 0.0,
+             sample_dt_s: float = 1e-3) -> Simulation:
+    """Simulate swings and steps from the model's toe-off state, as ``walkcycle
+    simulate`` does.
+
+    model
+        The walker (default :class:`Model()`).
+    gait
+        The toe-off state: ``"walk"`` (the built-in periodic walk, the default) or
+        ``"thesis"`` (the chapter 5 example); None keeps the model's.
+    steps
+        Heel strikes to simulate (1: one swing, toe-off to heel strike).
+    params
+        Parameters set on top of the model, ``{"b3": 0.05}`` (as :meth:`Model.with_param`).
+    t_end_s
+        Stop at this simulated time even if the steps are not done (s).
+    tau_hip_nm, tau_knee_nm
+        Constant torques on the swing leg's hip and knee (N m, positive flexes).
+    sample_dt_s
+        Spacing of the trajectory's samples (s).
+
+    Returns a :class:`Simulation` (``to_dict()`` is ``walkcycle simulate --json``'s
+    document, the arrays ``--out``'s columns).
+    """
+    model = model if model is not None else Model()
+    for name, value in (params or {}).items():
+        model = model.with_param(name, value)
+    text, trajectory = _native.simulate(_native_model(model), gait, int(steps), float(t_end_s),
+                                        float(tau_hip_nm), float(tau_knee_nm),
+                                        float(sample_dt_s))
+    return Simulation(text, trajectory)
 
 
 class FitResult(Result):

@@ -1,7 +1,6 @@
 //! Shared argument parsing: model settings from flags and files.
 
 use crate::config::{ModelConfig, apply_option};
-use crate::cycle::Gait;
 use crate::fit::{Budget, DEFAULT_MAX_SECONDS};
 use crate::model::walker::{BodySpec, Segment, StanceLeg};
 use crate::model::{Errata, PARAM_TABLE, Params};
@@ -258,11 +257,7 @@ impl ModelArgs {
         cfg.gait_given |=
             self.gait.is_some() || self.q0_deg.is_some() || self.qdot0_deg_s.is_some();
         if let Some(g) = &self.gait {
-            cfg.gait = match g.as_str() {
-                "thesis" => Gait::thesis_example(),
-                "walk" => Gait::periodic_walk(),
-                _ => return Err(format!("--gait '{g}': allowed 'thesis' or 'walk'")),
-            };
+            cfg.gait = crate::requests::simulate::gait_by_name(g)?;
         }
         if let Some(s) = &self.q0_deg {
             cfg.gait.q0_rad = triple("--q0-deg", s)?.map(f64::to_radians);

@@ -1,11 +1,9 @@
 //! `walkcycle simulate`.
 
 use super::args::{ErratumArgs, ModelArgs};
-use crate::cycle::{Event, Simulation, Snapshot, StepRecord, TorqueSource};
-use crate::effects::{ActiveEffect, EffectTorques, model_with_effects};
+use crate::cycle::Snapshot;
+use crate::requests::simulate::{SimulateRequest, SimulationSummary, run_simulation};
 use clap::Args;
-use serde::Serialize;
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -56,134 +54,30 @@ pub struct SimulateArgs {
     pub report: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct Summary<'a> {
-    schema: &'static str,
-    impact_law: crate::cycle::ImpactLaw,
-    /// The thesis's errata the model reproduced (absent: correct physics).
-    #[serde(skip_serializing_if = "crate::model::Errata::is_empty")]
-    thesis_errata: &'a crate::model::Errata,
-    events: &'a [Event],
-    steps: Vec<StepRecord>,
-    /// The model's effects and the values they ran with.
-    effects: Vec<EffectValues>,
-    end: String,
-    /// The effects' warnings, then the run's, as their messages.
-    warnings: &'a [String],
-}
-
-/// An effect and its parameter values, SI units named.
-#[derive(Serialize)]
-struct EffectValues {
-    effect: String,
-    params: BTreeMap<String, Value>,
-}
-
-#[derive(Serialize)]
-struct Value {
-    value: f64,
-    unit: &'static str,
-}
-
-impl EffectValues {
-    fn of(a: &ActiveEffect) -> Self {
-        let params = a
-            .effect
-            .params()
-            .iter()
-            .zip(&a.values)
-            .map(|(p, v)| {
-                (
-                    format!("{}.{}", a.effect.name(), p.name),
-                    Value {
-                        value: *v,
-                        unit: p.unit,
-                    },
-                )
-            })
-            .collect();
-        Self {
-            effect: a.effect.name().to_string(),
-            params,
-        }
-    }
-}
-
 pub fn run(a: &SimulateArgs) -> Result<(), String> {
-    if a.steps == 0 {
-        return Err("--steps must be at least 1".into());
-    }
-    if !(a.sample_dt_s.is_finite() && a.sample_dt_s > 0.0) {
-        return Err(format!(
-            "--sample-dt-s {} must be a positive number of seconds",
-            a.sample_dt_s
-        ));
-    }
-    if !(a.t_end_s.is_finite() && a.t_end_s > 0.0) {
-        return Err(format!(
-            "--t-end-s {} must be a positive number of seconds",
-            a.t_end_s
-        ));
-    }
-    let mut cfg = a.model.resolve_with_errata(&a.errata)?;
-    cfg.options.stop_after_heel_strikes = Some(a.steps);
-    // The model file's effects at the values set for them (unset: off).
-    let effects = cfg.active_effects(|p| p.off);
-    let (walker, _) = model_with_effects(cfg.model(), &effects).map_err(|e| e.to_string())?;
-    let mut sim =
-        Simulation::from_model(walker, cfg.gait, cfg.options).map_err(|e| e.to_string())?;
-    sim.set_joint_torques([a.tau_hip_nm, a.tau_knee_nm])
-        .map_err(|e| e.to_string())?;
-    let torques = EffectTorques { effects: &effects };
-    let extra: Option<&dyn TorqueSource> = effects
-        .iter()
-        .any(|e| e.effect.has_torques())
-        .then_some(&torques);
+    let mut req = SimulateRequest::new(a.model.resolve_with_errata(&a.errata)?);
+    req.steps = a.steps;
+    req.t_end_s = a.t_end_s;
+    req.tau_hip_nm = a.tau_hip_nm;
+    req.tau_knee_nm = a.tau_knee_nm;
+    req.sample_dt_s = a.sample_dt_s;
+    let out = run_simulation(&req).map_err(|e| e.flag_text())?;
     let mut csv = String::from(CSV_HEADER);
     let mut walk = Walk::default();
-    let mut sample = |sim: &Simulation| {
-        let s = sim.snapshot();
-        push_row(&mut csv, &s);
-        walk.push(&s);
-    };
-    sample(&sim);
-    let mut k = 1u64;
-    while sim.end_reason().is_none() && sim.time() < a.t_end_s {
-        let t = (k as f64 * a.sample_dt_s).min(a.t_end_s);
-        sim.advance_to_with(t, extra).map_err(|e| e.to_string())?;
-        sample(&sim);
-        k += 1;
+    for s in &out.samples {
+        push_row(&mut csv, s);
+        walk.push(s);
     }
     if let Some(dir) = &a.report {
-        super::report::write_walk(dir, &walk.t_s, &walk.legs, sim.events())?;
+        super::report::write_walk(dir, &walk.t_s, &walk.legs, &out.summary.events)?;
     }
-    let mut warnings: Vec<String> = effects
-        .iter()
-        .filter_map(|e| e.simulation_warning())
-        .map(|w| w.to_string())
-        .collect();
-    warnings.extend(sim.warnings().iter().map(ToString::to_string));
     if let Some(path) = &a.out {
         super::write_out(path, &csv)?;
     }
-    let end = match sim.end_reason() {
-        Some(r) => r.message(),
-        None => format!("stopped at --t-end-s {} s", a.t_end_s),
-    };
-    let summary = Summary {
-        schema: "walkcycle.simulation/1",
-        impact_law: sim.options().impact_law,
-        thesis_errata: &sim.layout().errata,
-        events: sim.events(),
-        steps: sim.steps_with_partial(),
-        effects: effects.iter().map(EffectValues::of).collect(),
-        end,
-        warnings: &warnings,
-    };
     let text = if a.json {
-        super::json_text(&summary)?
+        super::json_text(&out.summary)?
     } else {
-        tables(&summary)
+        tables(&out.summary)
     };
     super::print_report(a.out.as_deref(), &text);
     Ok(())
@@ -234,7 +128,7 @@ impl Walk {
     }
 }
 
-fn tables(s: &Summary) -> String {
+fn tables(s: &SimulationSummary) -> String {
     let mut o = String::new();
     if let Some(l) = s.thesis_errata.label() {
         let _ = writeln!(o, "physics: {l}");
@@ -253,7 +147,7 @@ fn tables(s: &Summary) -> String {
         "{:<12} {:>10} {:>14} {:>14} {:>11}",
         "event", "t [s]", "E before [J]", "E after [J]", "loss [J]"
     );
-    for e in s.events {
+    for e in &s.events {
         let _ = writeln!(
             o,
             "{:<12} {:>10.6} {:>14.6} {:>14.6} {:>11.6}  {}",
@@ -299,7 +193,7 @@ fn tables(s: &Summary) -> String {
         );
     }
     let _ = writeln!(o, "\nend: {}", s.end);
-    for w in s.warnings {
+    for w in &s.warnings {
         let _ = writeln!(o, "warning: {w}");
     }
     o

@@ -103,3 +103,29 @@ def test_model_lists_parameters_and_refuses_bad_ones():
     preset = walkcycle.Model(preset="realistic-segments")
     expected = cli_json("fit", "--data", TRIAL02, "--json", "--preset", "realistic-segments")
     assert_same_document(walkcycle.fit(TRIAL02, model=preset).to_dict(), expected)
+
+
+def test_simulate_is_the_clis_summary_and_trajectory(tmp_path):
+    csv = tmp_path / "walk.csv"
+    expected = cli_json("simulate", "--gait", "walk", "--steps", "2", "--json", "--out", csv)
+    got = walkcycle.simulate(gait="walk", steps=2)
+    assert_same_document(got.to_dict(), expected)
+    # The trajectory: --out's columns, sample for sample, bit for bit.
+    header = csv.read_text().splitlines()[0].split(",")
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    col = {name: table[:, i] for i, name in enumerate(header)}
+    assert np.array_equal(got.t_s, col["t_s"])
+    for i, q in enumerate(("theta", "sigma", "phi")):
+        assert np.array_equal(got.q_rad[:, i], col[f"{q}_rad"])
+        assert np.array_equal(got.qdot_rad_s[:, i], col[f"{q}_dot_rad_s"])
+    assert np.array_equal(got.energy_j, col["energy_j"])
+    assert np.array_equal(got.left_leg_rad[:, 1], col["left_shank_rad"])
+    # The thesis's example and a parameter, as the flags give them.
+    thesis = cli_json("simulate", "--gait", "thesis", "--param", "b3=0.05", "--json")
+    got_thesis = walkcycle.simulate(gait="thesis", params={"b3": 0.05})
+    assert_same_document(got_thesis.to_dict(), thesis)
+    # Physics: two heel strikes, and every knee-lock (a plastic impact) loses energy.
+    kinds = [e["kind"] for e in got.events]
+    assert kinds.count("heel_strike") == 2
+    locks = [e for e in got.events if e["kind"] == "knee_lock"]
+    assert locks and all(e["energy_after_j"] < e["energy_before_j"] for e in locks)
