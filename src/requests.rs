@@ -25,6 +25,8 @@ use std::sync::Arc;
 
 pub mod inverse;
 pub mod muscles;
+pub mod simulate;
+pub mod trial_batch;
 pub use inverse::{InverseDynamicsRequest, InverseSwing, run_inverse_dynamics};
 
 /// What kind of failure a request met.
@@ -248,6 +250,9 @@ pub struct FitRequest {
     pub budget: Budget,
     /// A diagnosis's floor and stepwise path.
     pub diagnosis: DiagnoseOptions,
+    /// The swing itself, when a program hands it over as arrays rather than a file
+    /// (`data` is then its label): used instead of reading `data`.
+    pub measurement: Option<Measurement>,
 }
 
 impl FitRequest {
@@ -267,7 +272,32 @@ impl FitRequest {
             time_offset_s: 0.0,
             budget: Budget::default(),
             diagnosis: DiagnoseOptions::default(),
+            measurement: None,
         }
+    }
+
+    /// As [`from_json`](Self::from_json) (`diagnosis`: as
+    /// [`diagnosis_from_json`](Self::diagnosis_from_json)) over a model that a program
+    /// built (a model file, a preset, parameters set one by one) instead of the
+    /// options' `model_toml`; the options' `thesis_erratum`, when given, replaces the
+    /// model's errata, as `--thesis-erratum` replaces a model file's.
+    pub fn from_json_over(
+        model: ModelConfig,
+        data: &Path,
+        options_json: Option<&str>,
+        diagnosis: bool,
+    ) -> Result<Self, RequestError> {
+        let mut r = if diagnosis {
+            Self::diagnosis_from_json(data, options_json)?
+        } else {
+            Self::from_json(data, options_json)?
+        };
+        let errata = std::mem::take(&mut r.model.layout.errata);
+        r.model = model;
+        if !errata.is_empty() {
+            r.model.layout.errata = errata;
+        }
+        Ok(r)
     }
 
     /// A request from a JSON object of options (the C ABI's `options_json`):
@@ -452,6 +482,9 @@ impl FitRequest {
     /// The data: the CSV, or the swing of the trial with what its stance leg breaks of
     /// the model's assumptions.
     fn measurement(&self) -> Result<(Measurement, Vec<PlausibilityWarning>), RequestError> {
+        if let Some(m) = &self.measurement {
+            return Ok((m.clone(), Vec::new()));
+        }
         match self.swing {
             None => Ok((
                 read_measurement_csv(&self.data).map_err(RequestError::data)?,

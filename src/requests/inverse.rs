@@ -38,6 +38,9 @@ pub struct InverseDynamicsRequest {
     /// Take swings that break the plausibility rules (as `fit` does), with a warning
     /// in every result; otherwise such a swing is refused.
     pub accept_implausible: bool,
+    /// The swing itself, when a program hands it over as arrays rather than a file
+    /// (`data` is then its label): used instead of reading `data`.
+    pub measurement: Option<Measurement>,
 }
 
 /// The keys `wc_inverse_dynamics_json`'s options may hold.
@@ -63,6 +66,7 @@ impl InverseDynamicsRequest {
             trial: TrialOptions::default(),
             swing: None,
             accept_implausible: false,
+            measurement: None,
         }
     }
 
@@ -269,10 +273,13 @@ pub fn run_inverse_dynamics(
     }
     let effects = req.model.active_effects(|p| p.off);
     let model = ModelUnderTest::new(&under, &effects).map_err(inverse_error)?;
-    let (source, swings, refused) = if is_trial_path(&req.data) {
+    let (source, swings, refused) = if req.measurement.is_none() && is_trial_path(&req.data) {
         trial_swings(req, &model)?
     } else {
-        let m = read_measurement_csv(&req.data).map_err(|e| RequestError::data(e))?;
+        let m = match &req.measurement {
+            Some(m) => m.clone(),
+            None => read_measurement_csv(&req.data).map_err(|e| RequestError::data(e))?,
+        };
         let warnings = plausible(&m, req)?;
         let leg = if req.legs == [Leg::Left] {
             Leg::Left
