@@ -71,7 +71,7 @@ fn fit_writes_residuals_and_refuses_bad_options() {
         ),
         (
             &["fit", "--data", trial, "--added-mass", "shank:-1kg@ankle"],
-            "mass -1 kg must be > 0",
+            "mass -1 kg is out of range: allowed (0, 1000] kg",
         ),
         (
             &["fit", "--data", "/nonexistent.csv"],
