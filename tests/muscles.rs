@@ -235,6 +235,14 @@ fn bad_channels_and_mappings_are_refused_by_name() {
             && stderr.contains("EMG16"),
         "{stderr}"
     );
+    // A trial without EMG says so.
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (code, _, stderr) = common::cli(&["muscles", "--data", &ik]);
+    assert_ne!(code, 0);
+    assert!(
+        stderr.contains("subject01_walk_IK.mot: the trial has no EMG channel"),
+        "{stderr}"
+    );
     let dir = std::env::temp_dir().join(format!("wc-muscles-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let w = noise(6000, 3);

@@ -6,7 +6,9 @@
 use super::RequestError;
 use super::inverse::{inverse_error, one_swing};
 use crate::config::ModelConfig;
-use crate::data::emg::{AnalogChannel, Assignment, Unused, assign, parse_emg_map, read_emg_table};
+use crate::data::emg::{
+    AnalogChannel, Assignment, EmgMapError, Unused, assign, parse_emg_map, read_emg_table,
+};
 use crate::data::swings::{complete_swings, swing_measurement};
 use crate::data::{TrialOptions, read_swings};
 use crate::inverse::muscles::{
@@ -121,7 +123,11 @@ pub fn run_muscles(req: &MusclesRequest) -> Result<(Value, MusclesOutcome), Requ
         .map(parse_emg_map)
         .transpose()
         .map_err(emg_error)?;
-    let (assignments, unused) = assign(channels, map.as_deref()).map_err(emg_error)?;
+    let (assignments, unused) = assign(channels, map.as_deref()).map_err(|e| match e {
+        // Not the mapping's fault: the data have no EMG.
+        EmgMapError::NoChannels => RequestError::data(format!("{}: {e}", req.data.display())),
+        _ => emg_error(e),
+    })?;
     if assignments.is_empty() {
         return Err(emg_error(format!(
             "no channel names a muscle of the vocabulary ({}); name them with --emg",
