@@ -245,6 +245,10 @@ pub struct FitRequest {
     pub budget: Budget,
     /// A diagnosis's floor and stepwise path.
     pub diagnosis: DiagnoseOptions,
+    /// Diagnose a swing of a trial against the walker scaled to the trial's subject
+    /// (`L` and `L1_frac` from its joint centres), unless the model gives them: what
+    /// the loop learns is then what the data need beyond the subject's own body.
+    pub subject_walker: bool,
 }
 
 impl FitRequest {
@@ -264,6 +268,7 @@ impl FitRequest {
             time_offset_s: 0.0,
             budget: Budget::default(),
             diagnosis: DiagnoseOptions::default(),
+            subject_walker: false,
         }
     }
 
@@ -558,10 +563,39 @@ pub fn run_diagnosis(
     req: &FitRequest,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Problem, Diagnosis), RequestError> {
+    let (req, walker) = on_subject(req)?;
     let base = req.problem()?;
     let candidates = req.model.effects().candidates();
-    let d = diagnose_with(&base, &candidates, &req.diagnosis, progress)?;
+    let mut d = diagnose_with(&base, &candidates, &req.diagnosis, progress)?;
+    d.subject_walker = walker;
     Ok((base, d))
+}
+
+/// The request with its walker scaled to the subject of its trial, when it asks for
+/// that ([`FitRequest::subject_walker`]), the data are a swing of a trial with joint
+/// centres, and the model does not give `L` or `L1_frac` itself; and the walker used.
+fn on_subject(
+    req: &FitRequest,
+) -> Result<(FitRequest, Option<crate::data::WalkerLeg>), RequestError> {
+    let given = req.model.param_given("L") || req.model.param_given("L1_frac");
+    if !req.subject_walker || req.swing.is_none() || given {
+        return Ok((req.clone(), None));
+    }
+    let cut = read_swings(&req.data, &req.trial).map_err(RequestError::data)?;
+    let Some(walker) = cut.trial.subject.and_then(|s| s.walker) else {
+        return Ok((req.clone(), None));
+    };
+    let mut scaled = req.clone();
+    for (name, value) in [
+        ("L", walker.leg_length_m),
+        ("L1_frac", walker.thigh_length_frac),
+    ] {
+        scaled
+            .model
+            .set_param(name, value)
+            .map_err(|e| RequestError::option("subject_walker", e.to_string()))?;
+    }
+    Ok((scaled, Some(walker)))
 }
 
 #[cfg(test)]

@@ -48,6 +48,11 @@ pub struct DiagnoseArgs {
     /// With --stepwise: at most K effects (default 3).
     #[arg(long = "max-effects", value_name = "K", requires = "stepwise")]
     pub max_effects: Option<usize>,
+    /// With a trial (C3D, TRC, OpenSim): diagnose against the thesis's walker (or the
+    /// model file's) instead of the walker scaled to the subject's joint centres
+    /// (L and L1_frac as `walkcycle swings` prints them), the default.
+    #[arg(long)]
+    pub thesis_walker: bool,
     /// Print exactly the diagnosis JSON (schema walkcycle.diagnosis/2).
     #[arg(long)]
     pub json: bool,
@@ -74,9 +79,12 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
             (false, _) => None,
         },
     };
+    req.subject_walker = !a.thesis_walker;
     if let Some((files, options)) = input.trial_swings()? {
         batch::single_file_only("--report", a.report.is_some())?;
         req.trial = options;
+        // Standard error: standard output may be the JSON.
+        eprintln!("{}", walker_text(&req, Path::new(&input.data[0]))?);
         return batch::run_files(
             BatchKind::Diagnose,
             &req,
@@ -109,8 +117,44 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
     Ok(0)
 }
 
+/// Which walker a trial's swings are diagnosed against.
+fn walker_text(req: &crate::requests::FitRequest, trial: &Path) -> Result<String, String> {
+    let given = req.model.param_given("L") || req.model.param_given("L1_frac");
+    let p = &req.model.params;
+    let model = format!(
+        "L = {:.3} m, L1_frac = {:.3}",
+        p.leg_length_m, p.thigh_length_frac
+    );
+    if !req.subject_walker || given {
+        return Ok(format!(
+            "walker: the model's ({model}){}",
+            if given {
+                ", as given"
+            } else {
+                ", --thesis-walker"
+            }
+        ));
+    }
+    let cut = crate::data::read_swings(trial, &req.trial).map_err(|e| e.to_string())?;
+    Ok(match cut.trial.subject.and_then(|s| s.walker) {
+        Some(w) => format!(
+            "walker: scaled to the subject's joint centres, L = {:.3} m, L1_frac = {:.3} \
+             (--thesis-walker: the model's {model})",
+            w.leg_length_m, w.thigh_length_frac
+        ),
+        None => format!("walker: the model's ({model}); the trial gives no subject's segments"),
+    })
+}
+
 pub fn diagnosis_text(d: &Diagnosis) -> String {
     let mut o = String::new();
+    if let Some(w) = &d.subject_walker {
+        let _ = writeln!(
+            o,
+            "walker: scaled to the subject's joint centres, L = {:.3} m, L1_frac = {:.3} (--thesis-walker for the model's)",
+            w.leg_length_m, w.thigh_length_frac
+        );
+    }
     if let Some(l) = d.thesis_errata.label() {
         let _ = writeln!(o, "physics: {l}");
     }

@@ -191,6 +191,10 @@ pub struct Diagnosis {
     /// The candidates ranked by inverse-dynamics screening (the order the refits ran
     /// in); empty when the data are too short to filter.
     pub screening: Vec<crate::inverse::screen::Screened>,
+    /// The walker scaled to the trial's subject the diagnosis ran against (`L`,
+    /// `L1_frac` from the joint centres); absent: the model as given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub subject_walker: Option<crate::data::WalkerLeg>,
     /// When the verdict is `unexplained`: the torque the data ask for, a hip and a
     /// knee torque profile fitted on top of the baseline.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -420,6 +424,7 @@ pub fn diagnose_with(
         floor_source: floor.source,
         stepwise,
         screening,
+        subject_walker: None,
         torque_profiles,
         baseline_fit,
         candidate_fits: fits,
