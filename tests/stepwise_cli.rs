@@ -65,7 +65,7 @@ fn stepwise_json_has_the_documented_path_and_every_step_is_reproduced_by_fit_add
     assert!(!path.is_empty(), "{}", d["conclusion"]);
     let finals = common::strings(&d["final_effects"]);
     assert!(!finals.is_empty() && finals.len() <= 2, "{finals:?}");
-    let reasons = ["floor", "not_significant", "max_effects"];
+    let reasons = ["floor", "not_significant", "max_effects", "no_eligible"];
     assert!(reasons.contains(&d["stopped_because"].as_str().unwrap()));
     assert!(d["floor_deg"].as_f64().unwrap() > 0.0);
     assert!(d["final_rms_deg"].as_f64().unwrap() <= d["baseline"]["rms_deg"].as_f64().unwrap());

@@ -389,13 +389,19 @@ pub fn write_diagnosis(
             w.channel, w.t_start_s, w.t_end_s, w.phase, w.rms_deg
         );
     }
-    body += "</table><h2>Candidates (best first)</h2><table><tr><th>effect</th><th>RMS</th><th>ΔBIC</th><th>explained</th><th>fitted</th></tr>";
+    body += "</table><h2>Candidates (best first)</h2><table><tr><th>effect</th><th>class</th><th>RMS</th><th>ΔBIC</th><th>explained</th><th>fitted</th><th>eligible</th></tr>";
     for c in &d.candidates {
         let ps: Vec<String> = c.params.iter().map(|(k, e)| e.text(k, 4)).collect();
+        let eligible = match &c.reason {
+            None => "yes".to_string(),
+            Some(r) => format!("no: {}", escape(&r.to_string())),
+        };
         let _ = write!(
             body,
-            "<tr><td>{}</td><td>{:.3}°</td><td>{:.1}</td><td>{:.1}%</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}{}</td><td>{:.3}°</td><td>{:.1}</td><td>{:.1}%</td><td>{}</td><td>{eligible}</td></tr>",
             c.effect,
+            c.class,
+            if c.flexible { " (flexible)" } else { "" },
             c.rms_deg,
             c.delta_bic,
             100.0 * c.explained,

@@ -30,8 +30,14 @@ fn error_falls(path: &Path, d: &Diagnosis, s: &Stepwise) -> Result<(), String> {
         d.baseline_fit.rms_deg_by_channel,
     )];
     for st in &s.path {
+        // Active torques marked apart from physical effects.
+        let mark = if st.class == crate::effects::EffectClass::Active {
+            " (active)"
+        } else {
+            ""
+        };
         rows.push((
-            format!("+ {}", st.effect),
+            format!("+ {}{mark}", st.effect),
             st.rms_deg_after,
             st.rms_deg_by_channel_after,
         ));
@@ -246,9 +252,19 @@ pub fn write(dir: &Path, base: &Problem, d: &Diagnosis, s: &Stepwise) -> Result<
             "<tr><td>{}</td><td>{}</td><td>{:.3}° → {:.3}°</td><td>{:.3} → {:.3}</td><td>{:.3} → {:.3}</td>\
              <td>{:.3} → {:.3}</td><td>{:.1}</td><td>{}</td></tr>",
             i + 1,
-            match &st.replaces {
-                Some(old) => format!("{} (for {old})", st.effect),
-                None => st.effect.clone(),
+            {
+                let name = match &st.replaces {
+                    Some(old) => format!("{} (for {old})", st.effect),
+                    None => st.effect.clone(),
+                };
+                let mut cell = format!("{} <em>{}</em>", escape(&name), st.class);
+                if let Some(r) = &st.resembles {
+                    cell += &format!("<br>{}", escape(&r.message));
+                }
+                for p in &st.passed_over {
+                    cell += &format!("<br>passed over: {}", escape(&p.to_string()));
+                }
+                cell
             },
             st.rms_deg_before,
             st.rms_deg_after,
