@@ -253,6 +253,10 @@ pub struct FitRequest {
     /// The swing itself, when a program hands it over as arrays rather than a file
     /// (`data` is then its label): used instead of reading `data`.
     pub measurement: Option<Measurement>,
+    /// Diagnose a swing of a trial against the walker scaled to the trial's subject
+    /// (`L` and `L1_frac` from its joint centres), unless the model gives them: what
+    /// the loop learns is then what the data need beyond the subject's own body.
+    pub subject_walker: bool,
 }
 
 impl FitRequest {
@@ -273,6 +277,7 @@ impl FitRequest {
             budget: Budget::default(),
             diagnosis: DiagnoseOptions::default(),
             measurement: None,
+            subject_walker: false,
         }
     }
 
@@ -640,10 +645,39 @@ pub(crate) fn run_diagnosis_within(
     meter: Option<&Meter>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Problem, Diagnosis), RequestError> {
-    let base = metered_problem(req, meter)?;
+    let (req, walker) = on_subject(req)?;
+    let base = metered_problem(&req, meter)?;
     let candidates = req.model.effects().candidates();
-    let d = diagnose_with(&base, &candidates, &req.diagnosis, progress)?;
+    let mut d = diagnose_with(&base, &candidates, &req.diagnosis, progress)?;
+    d.subject_walker = walker;
     Ok((base.unmetered(), d))
+}
+
+/// The request with its walker scaled to the subject of its trial, when it asks for
+/// that ([`FitRequest::subject_walker`]), the data are a swing of a trial with joint
+/// centres, and the model does not give `L` or `L1_frac` itself; and the walker used.
+fn on_subject(
+    req: &FitRequest,
+) -> Result<(FitRequest, Option<crate::data::WalkerLeg>), RequestError> {
+    let given = req.model.param_given("L") || req.model.param_given("L1_frac");
+    if !req.subject_walker || req.swing.is_none() || given {
+        return Ok((req.clone(), None));
+    }
+    let cut = read_swings(&req.data, &req.trial).map_err(RequestError::data)?;
+    let Some(walker) = cut.trial.subject.and_then(|s| s.walker) else {
+        return Ok((req.clone(), None));
+    };
+    let mut scaled = req.clone();
+    for (name, value) in [
+        ("L", walker.leg_length_m),
+        ("L1_frac", walker.thigh_length_frac),
+    ] {
+        scaled
+            .model
+            .set_param(name, value)
+            .map_err(|e| RequestError::option("subject_walker", e.to_string()))?;
+    }
+    Ok((scaled, Some(walker)))
 }
 
 #[cfg(test)]
