@@ -507,3 +507,60 @@ fn a_trials_report_has_a_page_per_swing_and_one_across_them() {
     }
     assert!(across.contains("baseline RMS across 2 swings"), "{across}");
 }
+
+#[test]
+fn the_inverse_dynamics_page_numbers_swings_as_the_cli_with_legend_and_per_kilogram() {
+    let dir = scratch("inverse-page");
+    let c3d = repo("data/c3d/Vicon_analysis.c3d");
+    let (code, text, err) = cli(&[
+        "inverse-dynamics",
+        "--data",
+        &c3d,
+        "--report",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let numbers: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("swing "))
+        .map(|l| l.split_whitespace().next().unwrap())
+        .filter(|w| w.parse::<usize>().is_ok())
+        .collect();
+    assert!(!numbers.is_empty(), "{text}");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    for n in &numbers {
+        assert!(
+            html.contains(&format!("<h2>swing {n} (")),
+            "swing {n} as the CLI numbers it"
+        );
+        assert!(dir.join(format!("torque-swing-{n}.svg")).exists());
+    }
+    assert!(!html.contains("<h2>swing 0 "), "no swing 0");
+    assert!(
+        html.contains("class=\"swatch\"") && html.contains("net torque"),
+        "a legend"
+    );
+    assert!(
+        html.contains("N m/kg") && html.contains("against Plug-in Gait"),
+        "{html}"
+    );
+    // The angle figure's text fits its width (about 7.5 px a character at 14 px).
+    let angles = std::fs::read_to_string(dir.join("angles.svg")).unwrap();
+    let width: f64 = angles
+        .split("width=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    for t in angles.split("<text x=\"").skip(1) {
+        let x: f64 = t.split('"').next().unwrap().parse().unwrap();
+        let words = t.split('>').nth(1).unwrap().split('<').next().unwrap();
+        assert!(
+            x + 7.5 * words.chars().count() as f64 <= width,
+            "cut off: {words}"
+        );
+    }
+}

@@ -331,8 +331,11 @@ fn compare_with_plugin_gait(
             joint(&r.knee)
         );
     }
-    let torques: Vec<_> = default_walker.iter().map(|s| s.torques.clone()).collect();
-    report::write_inverse_dynamics(&report_dir.join("inverse"), &torques)?;
+    report::write_inverse_dynamics(
+        &report_dir.join("inverse"),
+        &default_walker,
+        crate::model::Params::default().total_mass_kg,
+    )?;
     // The same on the subject's walker, point masses against realistic segments.
     let subject = read_swings(path, &TrialOptions::default())
         .map_err(|e| e.to_string())?

@@ -102,13 +102,13 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
         },
     };
     let (doc, swings) = run_inverse_dynamics(&req).map_err(|e| e.flag_text())?;
-    let torques: Vec<SwingTorques> = swings.iter().map(|s| s.torques.clone()).collect();
     if let Some(path) = &a.out {
+        let torques: Vec<SwingTorques> = swings.iter().map(|s| s.torques.clone()).collect();
         std::fs::write(path, torques_csv(&torques))
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     if let Some(dir) = &a.report {
-        super::report::write_inverse_dynamics(dir, &torques)?;
+        super::report::write_inverse_dynamics(dir, &swings, body.kg)?;
     }
     if a.json {
         super::print_json(&doc)

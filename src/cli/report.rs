@@ -547,12 +547,22 @@ pub fn write_fit(
 /// index.html with the swing's summary.
 pub fn write_inverse_dynamics(
     dir: &Path,
-    swings: &[crate::inverse::SwingTorques],
+    swings: &[crate::requests::InverseSwing],
+    body_mass_kg: f64,
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let mut body = String::new();
-    for (i, s) in swings.iter().enumerate() {
-        let t: Vec<f64> = s.time_s.iter().map(|t| t - s.toe_off_s).collect();
+    let mut body = format!(
+        "<p class=\"caption\">Torques in N m, positive when they flex the joint (hip flexion \
+         σ − θ, knee flexion σ − φ); per kilogram, divide by the body mass of {body_mass_kg} kg. \
+         Time on the trial's own clock, from the measured toe-off to the measured heel strike \
+         (the plot's ends). The stance-ankle torque is the whole body's moment about the \
+         model's fixed stance ankle, not a measured ankle moment. Swings are numbered as \
+         <code>walkcycle swings</code> numbers them, from 1.</p>"
+    );
+    for (i, swing) in swings.iter().enumerate() {
+        let s = &swing.torques;
+        let number = swing.number.unwrap_or(i + 1);
+        let t: Vec<f64> = s.time_s.clone();
         fn joints(j: &crate::inverse::JointSeries) -> [&[f64]; 3] {
             [&j.ankle, &j.hip, &j.knee]
         }
@@ -574,24 +584,56 @@ pub fn write_inverse_dynamics(
                 true,
             ),
         ];
-        let name = format!("torque{i}.svg");
+        let name = format!("torque-swing-{number}.svg");
         plot_panels(
             &dir.join(&name),
             "inverse dynamics (positive flexes)",
             "torque [N m]",
-            &["ankle", "hip", "knee"],
+            &["stance ankle", "swing hip", "swing knee"],
             &all,
             &[],
             &[],
         )?;
+        let peaks: Vec<String> = [
+            ("stance ankle", &s.torque_nm.ankle),
+            ("hip", &s.torque_nm.hip),
+            ("knee", &s.torque_nm.knee),
+        ]
+        .iter()
+        .map(|(j, v)| {
+            let peak = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            format!("{j} {peak:.1} N m ({:.3} N m/kg)", peak / body_mass_kg)
+        })
+        .collect();
+        let reference = swing.reference.as_ref().map_or(String::new(), |r| {
+            let figure = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
+            format!(
+                "<p>against {}: hip correlation {}, amplitude ratio {}; knee correlation {}, \
+                 amplitude ratio {} (body mass {} kg)</p>",
+                escape(&r.convention),
+                figure(r.hip.correlation),
+                figure(r.hip.amplitude_ratio),
+                figure(r.knee.correlation),
+                figure(r.knee.amplitude_ratio),
+                r.body_mass_kg
+            )
+        });
         let _ = write!(
             body,
-            "<h2>swing {i} ({:?} leg, {:.3}–{:.3} s)</h2><p>knee locks: {}</p><img src=\"{name}\">",
-            s.leg,
+            "<h2>swing {number} ({} leg, toe-off {:.3} s, heel strike {:.3} s)</h2><p>knee locks: {}; \
+             peaks: {}</p>{reference}<img src=\"{name}\" alt=\"torques of swing {number}\">{}",
+            crate::data::opensim::leg_name(s.leg),
             s.toe_off_s,
             s.heel_strike_s,
             s.knee_lock_s
-                .map_or("never".into(), |t| format!("{t:.3} s")),
+                .map_or("never".into(), |t| format!("at {t:.3} s")),
+            peaks.join(", "),
+            legend_with(
+                &all.iter().collect::<Vec<_>>(),
+                false,
+                "The net torque is what the motion needs (inertia + velocity + gravity); the \
+                 remainder is what the model's viscosity and knee-lock do not supply.",
+            ),
         );
     }
     write_page(dir, "walkcycle inverse dynamics", &body, &[])
