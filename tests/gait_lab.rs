@@ -564,3 +564,30 @@ fn the_inverse_dynamics_page_numbers_swings_as_the_cli_with_legend_and_per_kilog
         );
     }
 }
+
+#[test]
+fn a_cycle_without_events_gives_one_complete_swing_per_leg_from_the_leg_angles() {
+    let doc = json(&[
+        "swings",
+        "--data",
+        &repo(NORMAL),
+        "--cycle-s",
+        "1.1",
+        "--json",
+    ]);
+    assert_eq!(doc["events"]["source"], "kinematics");
+    let swings = doc["swings"].as_array().unwrap();
+    for leg in ["left", "right"] {
+        let of_leg: Vec<&Value> = swings.iter().filter(|s| s["leg"] == leg).collect();
+        assert_eq!(of_leg.len(), 1, "{leg}: {swings:?}");
+        assert_eq!(of_leg[0]["complete"], true, "{leg}: {swings:?}");
+        // The leg-angle detector puts the swing near the cycle's toe-off and heel strike
+        // (right 62-100 %, left 12-50 %, a stride on where the record's start cuts it).
+        let off = of_leg[0]["toe_off_s"].as_f64().unwrap() % 1.1 / 1.1;
+        let want = if leg == "right" { 0.62 } else { 0.12 };
+        assert!(
+            (off - want).abs() < 0.06,
+            "{leg} toe-off at {off} of the cycle"
+        );
+    }
+}

@@ -317,13 +317,24 @@ pub fn given_events(
     Ok(events)
 }
 
-/// A cycle's swings: those that start in the file's one cycle (the repeat holds the same
-/// swings again), numbered anew from 1.
-pub fn swings_of_one_cycle(swings: Vec<Swing>, clock: &CycleClock) -> Vec<Swing> {
-    let mut kept: Vec<Swing> = swings
-        .into_iter()
-        .filter(|s| s.toe_off_s.is_some_and(|t| t < clock.stride_s - 1e-9))
-        .collect();
+/// A cycle's swings: one per leg (the repeat holds the same swings again), the first
+/// complete one of each leg, else its first; numbered anew from 1 in order of time. A
+/// detector may miss a swing next to the record's start: its repeat a stride later is
+/// whole.
+pub fn swings_of_one_cycle(swings: Vec<Swing>) -> Vec<Swing> {
+    let mut kept: Vec<Swing> = Vec::new();
+    for leg in [Leg::Left, Leg::Right] {
+        let of_leg: Vec<&Swing> = swings.iter().filter(|s| s.leg == leg).collect();
+        if let Some(s) = of_leg
+            .iter()
+            .find(|s| s.complete())
+            .or_else(|| of_leg.first())
+        {
+            kept.push((*s).clone());
+        }
+    }
+    let start = |s: &Swing| s.toe_off_s.or(s.heel_strike_s).unwrap_or(0.0);
+    kept.sort_by(|a, b| start(a).total_cmp(&start(b)));
     for (i, s) in kept.iter_mut().enumerate() {
         s.number = i + 1;
     }

@@ -256,8 +256,8 @@ pub fn read_swings(path: &Path, options: &TrialOptions) -> Result<CutTrial, Tria
     };
     let events = detect_events(&trial, forced)?;
     let mut swings = cut_swings(&trial, &events);
-    if let Some(clock) = &cycle {
-        swings = swings_of_one_cycle(swings, clock);
+    if cycle.is_some() {
+        swings = swings_of_one_cycle(swings);
     }
     Ok(CutTrial {
         trial,
