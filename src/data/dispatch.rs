@@ -259,7 +259,7 @@ pub fn read_swings(path: &Path, options: &TrialOptions) -> Result<CutTrial, Tria
     match &cycle {
         // A normalised cycle's swings wrap around its end: the motion check reads a
         // continuous record, so it applies to recorded trials only.
-        Some(clock) => swings = swings_of_one_cycle(swings, clock),
+        Some(_) => swings = swings_of_one_cycle(swings),
         None => super::event_check::mark_contradicting_swings(&trial, &events, &mut swings),
     }
     Ok(CutTrial {
