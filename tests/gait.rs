@@ -20,15 +20,16 @@ fn gait(v: f64, s: f64, f: f64, a_deg: f64) -> GaitParams {
 
 fn small_grid() -> Grid {
     Grid {
-        speed_m_s: Axis::fixed(1.0),
+        speed_m_s: Axis::fixed(1.2),
         step_length_m: Axis {
-            start: 0.4,
-            stop: 0.8,
+            start: 0.5,
+            stop: 0.6,
             count: 3,
         },
+        // Periodic walks need a short double support (docs/gait.md).
         swing_fraction: Axis {
-            start: 0.5,
-            stop: 0.8,
+            start: 0.86,
+            stop: 0.92,
             count: 4,
         },
         toe_off_angle_rad: Axis::fixed(20f64.to_radians()),
@@ -38,7 +39,7 @@ fn small_grid() -> Grid {
 #[test]
 fn toe_on_the_ground_at_toe_off_and_heel_at_heel_strike() {
     let settings = WalkSettings::default();
-    for g in [gait(1.0, 0.5, 0.5, 20.0), gait(1.2, 0.7, 0.6, 25.0)] {
+    for g in [gait(1.2, 0.6, 0.9, 20.0), gait(1.0, 0.5, 0.9, 25.0)] {
         let o = construct_walk(&g, &settings);
         let w = o
             .walk
@@ -110,7 +111,7 @@ fn books_balance_and_infeasible_points_carry_a_reason() {
             other => panic!("row {}: {other:?}", r.index),
         }
     }
-    assert!(feasible >= 6, "{feasible} feasible walks");
+    assert!(feasible >= 3, "{feasible} feasible walks");
     // Known infeasible points: out of range, and a scuffing swing.
     let s = WalkSettings::default();
     let o = construct_walk(&gait(1.0, 2.0, 0.5, 20.0), &s);
@@ -118,9 +119,9 @@ fn books_balance_and_infeasible_points_carry_a_reason() {
         o.infeasible.as_ref().map(|r| r.code()),
         Some("invalid_input")
     );
-    let o = construct_walk(&gait(1.0, 0.8, 0.8, 20.0), &s);
-    let r = o.infeasible.expect("a scuffing swing is infeasible");
-    assert_eq!(r.code(), "toe_scuff", "{}", r.message());
+    let o = construct_walk(&gait(1.2, 0.6, 0.5, 20.0), &s);
+    let r = o.infeasible.expect("a long double support cannot repeat");
+    assert_eq!(r.code(), "no_double_support", "{}", r.message());
     assert!(o.walk.is_none());
 }
 
@@ -148,7 +149,12 @@ fn sharded_and_merged_equals_unsharded() {
 
 #[test]
 fn optimum_no_worse_than_its_start_grid() {
-    let r = optimize(1.0, &Bounds::default(), 3, 60, &WalkSettings::default()).unwrap();
+    // Periodic walks exist only with a short double support: swing fractions near 0.9.
+    let bounds = Bounds {
+        lower: [0.4, 0.84, 15f64.to_radians()],
+        upper: [0.7, 0.93, 25f64.to_radians()],
+    };
+    let r = optimize(1.2, &bounds, 3, 40, &WalkSettings::default()).unwrap();
     assert!(r.cost_of_transport.is_finite());
     for (g, c) in &r.grid_costs {
         assert!(

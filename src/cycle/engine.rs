@@ -108,15 +108,19 @@ pub(super) struct RunState {
 }
 
 impl RunState {
-    /// The constant joint torques plus `extra`.
+    /// The constant joint torques plus `extra`, plus in double support the gait's
+    /// double-support torques.
     pub(super) fn torque_source<'a>(
         &self,
+        gait: &Gait,
         extra: Option<&'a dyn TorqueSource>,
     ) -> SummedTorques<'a> {
-        SummedTorques {
-            constant: self.torques,
-            extra,
+        let mut constant = self.torques;
+        if let (Phase::DoubleSupport, Some(ds)) = (self.phase, gait.double_support) {
+            constant[0] += ds.hip_nm;
+            constant[1] += ds.knee_nm;
         }
+        SummedTorques { constant, extra }
     }
 }
 
@@ -461,7 +465,7 @@ impl Simulation {
     }
 
     fn take_step(&mut self, extra: Option<&dyn TorqueSource>) -> Result<Pending, SimError> {
-        let src = self.run.torque_source(extra);
+        let src = self.run.torque_source(&self.gait, extra);
         let sys = phase_system(&self.walkers, &self.run, self.run.phase, &src);
         let dense = self.run.stepper.step(&sys)?;
         let (event, scuffs) = self.locate(&sys, &dense)?;
@@ -554,7 +558,7 @@ impl Simulation {
     pub(super) fn restart(&mut self, extra: Option<&dyn TorqueSource>) -> Result<(), SimError> {
         self.run.stepper_has_extra = extra.is_some();
         self.run.pending = None;
-        let src = self.run.torque_source(extra);
+        let src = self.run.torque_source(&self.gait, extra);
         let sys = phase_system(&self.walkers, &self.run, self.run.phase, &src);
         let h = self.run.stepper.next_h();
         let (steps, t_start) = (self.run.stepper.steps, self.run.stepper.t_start);

@@ -1,4 +1,5 @@
-//! The gait being walked: the toe-off state every toe-off restores.
+//! The gait being walked: the toe-off state every toe-off restores, and the joint
+//! torques of a designed walk's double support.
 
 use super::error::SimError;
 use serde::{Deserialize, Serialize};
@@ -9,6 +10,31 @@ use serde::{Deserialize, Serialize};
 pub struct Gait {
     pub q0_rad: [f64; 3],
     pub qdot0_rad_s: [f64; 3],
+    /// Joint torques acting in every double support (None: none, the double
+    /// support is passive until the toe-off angle): a designed walk's (docs/gait.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub double_support: Option<DoubleSupportTorques>,
+}
+
+/// Constant hip and knee torques of the trailing leg in every double support (N m,
+/// positive flexes): a designed walk's muscle action between heel strike and
+/// toe-off (docs/gait.md). They add to any other torques, in double support only.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct DoubleSupportTorques {
+    pub hip_nm: f64,
+    pub knee_nm: f64,
+}
+
+impl DoubleSupportTorques {
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.hip_nm.is_finite() && self.knee_nm.is_finite()) {
+            return Err(SimError::Input(format!(
+                "double-support torques must be finite: hip = {}, knee = {} N m",
+                self.hip_nm, self.knee_nm
+            )));
+        }
+        Ok(())
+    }
 }
 
 impl Gait {
@@ -25,6 +51,7 @@ impl Gait {
     /// configuration with toe-off velocities (−0.7, 7.4, −9.1) rad/s (docs/model.md).
     pub fn periodic_walk() -> Self {
         Self {
+            double_support: None,
             q0_rad: [8.748202959133, -0.640154452398, -36.140493732978].map(f64::to_radians),
             qdot0_rad_s: [-0.702595771077, 7.400028453769, -9.100019472996],
         }
@@ -41,6 +68,7 @@ impl Gait {
 
     pub fn from_degrees(q0_deg: [f64; 3], qdot0_deg_s: [f64; 3]) -> Self {
         Self {
+            double_support: None,
             q0_rad: q0_deg.map(f64::to_radians),
             qdot0_rad_s: qdot0_deg_s.map(f64::to_radians),
         }
@@ -57,7 +85,19 @@ impl Gait {
         "phi_dot0",
     ];
 
+    /// The toe-off state (q0, q̇0) with no double-support torques.
+    pub fn new(q0_rad: [f64; 3], qdot0_rad_s: [f64; 3]) -> Self {
+        Self {
+            q0_rad,
+            qdot0_rad_s,
+            double_support: None,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), SimError> {
+        if let Some(law) = &self.double_support {
+            law.validate()?;
+        }
         let vals = self.q0_rad.iter().chain(self.qdot0_rad_s.iter());
         for (name, v) in Self::STATE_NAMES.iter().zip(vals) {
             if !v.is_finite() {

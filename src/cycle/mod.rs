@@ -24,7 +24,7 @@ mod saved;
 
 pub use engine::Simulation;
 pub use error::{SimError, UnknownChoice};
-pub use gait::Gait;
+pub use gait::{DoubleSupportTorques, Gait};
 pub use impacts::ImpactLaw;
 pub use options::{MAX_STEPS_PER_PHASE, MIN_STEP_S, SimOptions, ToeOffRule};
 pub use phase::{ConstantTorques, Phase, State, TorqueError, TorqueSource};

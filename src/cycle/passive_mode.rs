@@ -65,7 +65,7 @@ impl Simulation {
         if self.walker().kneeless {
             return Ok(Phase::LockedSwing);
         }
-        let torques = self.run.torque_source(None);
+        let torques = self.run.torque_source(&self.gait, None);
         let sys = phase_system(&self.walkers, &self.run, Phase::Swing, &torques);
         let (acc, _) = sys.accel(self.run.t, &self.run.y)?;
         let knee_accel = acc.qdd[1] - acc.qdd[2];

@@ -260,6 +260,7 @@ impl Table3 {
             ..SimOptions::default()
         };
         let gait = Gait {
+            double_support: None,
             q0_rad: self.q0_rad,
             qdot0_rad_s: qd0,
         };

@@ -4,13 +4,18 @@
 //! [`Simulation`] and booked. See docs/gait.md for the geometry and the definitions.
 
 pub mod optimize;
+pub mod periodic;
 pub mod svg;
 pub mod sweep;
 
-use crate::cycle::{EndReason, EventKind, Gait, SimOptions, Simulation, Warning};
+use crate::cycle::impacts::heel_strike;
+use crate::cycle::phase::State;
+use crate::cycle::{
+    DoubleSupportTorques, EndReason, EventKind, Gait, SimOptions, Simulation, Warning,
+};
 use crate::fit::shoot::{ShootSetup, jacobian, shoot};
-use crate::model::walker::Layout;
-use crate::model::{Params, Walker};
+use crate::model::walker::{BodyPlan, Layout, Leg};
+use crate::model::{Model, Params, Walker};
 use nalgebra::{Matrix2x3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -54,6 +59,9 @@ pub enum Infeasible {
     /// Double support did not end in a toe-off (the trailing heel was pushed into the
     /// floor, or the run stopped).
     NoToeOff { detail: String },
+    /// No hip torque within the plausible limit makes the double support reach the
+    /// toe-off angle in the designed time.
+    NoDoubleSupport { detail: String },
     /// The simulation itself failed.
     SimulationFailed { detail: String },
 }
@@ -69,6 +77,7 @@ impl Infeasible {
             Infeasible::HeelStrikeBeforeKneeExtends { .. } => "heel_strike_knee_flexed",
             Infeasible::ToeScuff { .. } => "toe_scuff",
             Infeasible::NoToeOff { .. } => "no_toe_off",
+            Infeasible::NoDoubleSupport { .. } => "no_double_support",
             Infeasible::SimulationFailed { .. } => "simulation_failed",
         }
     }
@@ -96,6 +105,7 @@ impl Infeasible {
                 format!("the swing foot scuffs the floor at t = {t_s:.6} s: {detail}")
             }
             Infeasible::NoToeOff { detail } => format!("no toe-off: {detail}"),
+            Infeasible::NoDoubleSupport { detail } => format!("no double support: {detail}"),
             Infeasible::SimulationFailed { detail } => format!("simulation failed: {detail}"),
         }
     }
@@ -108,10 +118,14 @@ pub struct WalkReport {
     pub qdot0_rad_s: [f64; 3],
     /// The shot target: the straight-leg heel-strike configuration.
     pub q_heel_strike_rad: [f64; 3],
-    /// Designed swing time T = F S / V (s).
+    /// Simulated swing time: toe-off to heel strike (s).
     pub swing_time_s: f64,
+    /// Designed swing time T = F S / V (s).
+    pub swing_time_design_s: f64,
     /// Designed step time S / V (s).
     pub step_time_design_s: f64,
+    /// Simulated step time: toe-off to the next toe-off (s).
+    pub step_time_s: f64,
     pub knee_lock_t_s: f64,
     pub heel_strike_t_s: f64,
     pub toe_off_t_s: f64,
@@ -125,6 +139,11 @@ pub struct WalkReport {
     pub heel_strike_loss_j: f64,
     pub layout_change_j: f64,
     pub viscous_loss_j: f64,
+    /// Work of the double-support torques (J).
+    pub double_support_work_j: f64,
+    /// Work of the velocity change at toe-off (J).
+    pub toe_off_work_j: f64,
+    /// The muscles' work in the step: double support plus toe-off (J).
     pub muscle_work_j: f64,
     /// Knee-lock + heel-strike + viscous (J).
     pub energy_lost_j: f64,
@@ -136,11 +155,30 @@ pub struct WalkReport {
     pub stability_index: f64,
     /// ‖J_r‖₂ (s): landing error per toe-off velocity error.
     pub sensitivity_s: f64,
-    /// max |q(next toe-off) − q0| (rad): how far the simulated double support is from
-    /// restoring the designed toe-off configuration (0 for a periodic walk).
+    /// max |q(next toe-off) − q0| (rad): how far the simulated step is from
+    /// returning to the designed toe-off configuration.
     pub cycle_closure_rad: f64,
+    /// max |q̇(just after the next toe-off) − q̇0| (rad/s): the velocities the next
+    /// swing starts with.
+    pub cycle_closure_rad_s: f64,
+    /// max |q̇(just before the next toe-off) − q̇0| (rad/s): the velocity change the
+    /// muscles make at toe-off (`toe_off_work_j`).
+    pub toe_off_velocity_change_rad_s: f64,
+    /// The double support's joint torques (part of the walk's [`Gait`]).
+    pub double_support_torques: DoubleSupportTorques,
     pub shooting_iterations: usize,
     pub shooting_residual_rad: f64,
+}
+
+impl WalkReport {
+    /// The gait a simulation walks: the toe-off state and the double-support torques.
+    pub fn gait(&self) -> Gait {
+        Gait {
+            q0_rad: self.q0_rad,
+            qdot0_rad_s: self.qdot0_rad_s,
+            double_support: Some(self.double_support_torques),
+        }
+    }
 }
 
 /// A walk or the reason there is none.
@@ -170,6 +208,9 @@ pub struct WalkSettings {
     pub options: SimOptions,
     pub max_iterations: usize,
     pub tolerance_rad: f64,
+    /// Double-support torques beyond this many N m per kg of body mass are
+    /// implausible (docs/gait.md).
+    pub max_torque_nm_per_kg: f64,
 }
 
 impl Default for WalkSettings {
@@ -179,6 +220,7 @@ impl Default for WalkSettings {
             options: SimOptions::default(),
             max_iterations: 25,
             tolerance_rad: 1e-11,
+            max_torque_nm_per_kg: 1.5,
         }
     }
 }
@@ -193,16 +235,20 @@ impl Default for WalkSettings {
 /// ankles, as at the symmetric heel strike): sin θ0 = −P_x / (2L). The trailing leg's
 /// thigh and shank reach P with the knee flexed forward (σ0 > φ0).
 pub fn toe_off_configuration(p: &Params, s: f64, a: f64) -> Result<[f64; 3], Infeasible> {
+    toe_off_configuration_at(p, s, a, symmetric_stance_angle(p, s, a)?)
+}
+
+/// As [`toe_off_configuration`], with the stance angle θ0 given (the hip at
+/// x = −L sin θ0 from the stance ankle).
+pub fn toe_off_configuration_at(
+    p: &Params,
+    s: f64,
+    a: f64,
+    theta: f64,
+) -> Result<[f64; 3], Infeasible> {
     let d = p.derived();
     let px = -(s - d.foot) - d.foot * a.cos();
     let py = d.foot * a.sin();
-    let st = -px / (2.0 * d.l);
-    if !(st.abs() < 1.0) {
-        return Err(Infeasible::ToeOffUnreachable {
-            detail: format!("the trailing ankle is {:.3} m behind: more than 2L", -px),
-        });
-    }
-    let theta = st.asin();
     let (hx, hy) = (-d.l * theta.sin(), d.l * theta.cos());
     let (rx, ry) = (px - hx, py - hy);
     let rho = rx.hypot(ry);
@@ -302,19 +348,107 @@ fn guesses(q0: &[f64; 3], target: &[f64; 3], t: f64) -> Vec<Option<[f64; 3]>> {
     ]
 }
 
+/// Hip torques tried, evenly over ± the plausible limit, for a double support of D.
+const TORQUE_SCAN: usize = 9;
+
+/// One designed step at a given toe-off stance angle θ0: the swing shot from it and
+/// the double support after it, under the hip torque that makes it last D.
+struct Step {
+    q0: [f64; 3],
+    qd0: [f64; 3],
+    target: [f64; 3],
+    shot: crate::fit::shoot::ShootReport,
+    setup: ShootSetup,
+    hip_torque_nm: f64,
+    /// The stance angle the double support reaches toe-off with (rad).
+    theta_at_toe_off: f64,
+    /// The configuration it reaches toe-off in.
+    q_at_toe_off: [f64; 3],
+}
+
 fn try_walk(g: &GaitParams, settings: &WalkSettings) -> Result<WalkReport, Infeasible> {
-    let mut first = None;
     let mut params = settings.params;
     check_inputs(g, &params)?;
     params.toe_off_angle_rad = g.toe_off_angle_rad;
-    let q0 = toe_off_configuration(&params, g.step_length_m, g.toe_off_angle_rad)?;
-    let target = heel_strike_configuration(&params, g.step_length_m)?;
-    for guess in guesses(&q0, &target, g.swing_time_s()) {
-        match try_walk_from(g, settings, guess) {
-            Ok(w) => return Ok(w),
-            Err(Infeasible::InvalidInput { detail }) => {
-                return Err(Infeasible::InvalidInput { detail });
+    params.validate().map_err(|e| Infeasible::InvalidInput {
+        detail: e.to_string(),
+    })?;
+    let (s, a) = (g.step_length_m, g.toe_off_angle_rad);
+    let symmetric = symmetric_stance_angle(&params, s, a)?;
+    // The stance angle at toe-off is a fixed point: the double support that starts
+    // from the swing shot from θ0 arrives at toe-off with θ0 again.
+    let mut last: Option<Step> = None;
+    let mut reason: Option<Infeasible> = None;
+    let gap = |theta0: f64| {
+        let warm = last.as_ref().map(|st| st.qd0);
+        match step_at(g, settings, &params, theta0, warm) {
+            Ok(st) => {
+                let r = st.theta_at_toe_off - theta0;
+                last = Some(st);
+                Some(r)
             }
+            Err(e) => {
+                reason = Some(e);
+                None
+            }
+        }
+    };
+    let root = periodic::secant_root(gap, symmetric, symmetric - 0.02, 1e-12, 30);
+    let (Some(theta0), Some(step)) = (root, last) else {
+        return Err(reason.unwrap_or_else(|| Infeasible::NoDoubleSupport {
+            detail: "no toe-off stance angle is reached again by its own double support \
+                     (the fixed-point search did not converge)"
+                .into(),
+        }));
+    };
+    debug_assert!((step.q0[0] - theta0).abs() < 1e-9);
+    finish_walk(g, settings, &params, step)
+}
+
+/// The stance angle with the hip midway between the stance and trailing ankles at
+/// toe-off (rad): the fixed-point search starts there.
+fn symmetric_stance_angle(p: &Params, s: f64, a: f64) -> Result<f64, Infeasible> {
+    let d = p.derived();
+    let px = -(s - d.foot) - d.foot * a.cos();
+    let st = -px / (2.0 * d.l);
+    if !(st.abs() < 1.0) {
+        return Err(Infeasible::ToeOffUnreachable {
+            detail: format!("the trailing ankle is {:.3} m behind: more than 2L", -px),
+        });
+    }
+    Ok(st.asin())
+}
+
+fn step_at(
+    g: &GaitParams,
+    settings: &WalkSettings,
+    params: &Params,
+    theta0: f64,
+    warm: Option<[f64; 3]>,
+) -> Result<Step, Infeasible> {
+    let (s, a) = (g.step_length_m, g.toe_off_angle_rad);
+    let q0 = toe_off_configuration_at(params, s, a, theta0)?;
+    let target = heel_strike_configuration(params, s)?;
+    let t_swing = g.swing_time_s();
+    let mut first = None;
+    let starts = warm
+        .into_iter()
+        .map(Some)
+        .chain(guesses(&q0, &target, t_swing));
+    for guess in starts {
+        let setup = ShootSetup {
+            params: *params,
+            layout: Layout::default(),
+            options: settings.options,
+            q0_rad: q0,
+            target_rad: target,
+            swing_time_s: t_swing,
+            guess_rad_s: guess,
+            max_iterations: settings.max_iterations,
+            tolerance_rad: settings.tolerance_rad,
+        };
+        match step_from(g, settings, params, q0, target, setup) {
+            Ok(st) => return Ok(st),
             Err(e) => {
                 first.get_or_insert(e);
             }
@@ -323,38 +457,189 @@ fn try_walk(g: &GaitParams, settings: &WalkSettings) -> Result<WalkReport, Infea
     Err(first.expect("at least one guess"))
 }
 
-fn try_walk_from(
+fn step_from(
     g: &GaitParams,
     settings: &WalkSettings,
-    guess: Option<[f64; 3]>,
-) -> Result<WalkReport, Infeasible> {
-    let mut params = settings.params;
-    check_inputs(g, &params)?;
-    params.toe_off_angle_rad = g.toe_off_angle_rad;
-    params.validate().map_err(|e| Infeasible::InvalidInput {
-        detail: e.to_string(),
-    })?;
-    let q0 = toe_off_configuration(&params, g.step_length_m, g.toe_off_angle_rad)?;
-    let target = heel_strike_configuration(&params, g.step_length_m)?;
+    params: &Params,
+    q0: [f64; 3],
+    target: [f64; 3],
+    setup: ShootSetup,
+) -> Result<Step, Infeasible> {
+    let a = g.toe_off_angle_rad;
     let t_swing = g.swing_time_s();
-    let setup = ShootSetup {
-        params,
-        layout: Layout::default(),
-        options: settings.options,
-        q0_rad: q0,
-        target_rad: target,
-        swing_time_s: t_swing,
-        guess_rad_s: guess,
-        max_iterations: settings.max_iterations,
-        tolerance_rad: settings.tolerance_rad,
-    };
+    let t_double = g.step_length_m / g.speed_m_s - t_swing;
     let shot = shoot(&setup).map_err(|e| Infeasible::NoShootingSolution {
         detail: e.to_string(),
     })?;
-    let knee_lock_t = shot.knee_lock_t_s.ok_or(Infeasible::KneeNeverLocks)?;
+    shot.knee_lock_t_s.ok_or(Infeasible::KneeNeverLocks)?;
     let qd0 = shot.qdot0_rad_s;
 
-    // The stability index from the shooting Jacobian at the solution.
+    // The swing to its heel strike, checked; the double support starts just after it.
+    let swing = run_steps(params, Gait::new(q0, qd0), settings.options, 0)?;
+    check_swing(&swing, t_swing)?;
+    let hs = swing
+        .events()
+        .iter()
+        .find(|e| e.kind == EventKind::HeelStrike)
+        .expect("check_swing found it")
+        .clone();
+    let model = Model {
+        params: *params,
+        layout: Layout::default(),
+        bodies: BodyPlan::default(),
+    };
+    let stance = model.walker(Leg::Right);
+    let impact = heel_strike(
+        settings.options.impact_law,
+        &stance,
+        &Vector3::from(hs.q_rad),
+        &Vector3::from(hs.qdot_before_rad_s),
+    )
+    .ok_or_else(|| Infeasible::SimulationFailed {
+        detail: "heel-strike equations are singular".into(),
+    })?;
+    let ankle_vy = stance
+        .ankle
+        .velocity(&stance.chain.kinds, &impact.q_after, &impact.qd_after)
+        .y;
+    if ankle_vy < 0.0 {
+        return Err(Infeasible::NoToeOff {
+            detail: format!(
+                "the heel strike pushes the trailing heel into the floor (its ankle moves down at \
+                 {:.3} m/s): no double support",
+                -ankle_vy
+            ),
+        });
+    }
+    let mut start = State::zeros();
+    for i in 0..3 {
+        start[i] = impact.q_after[i];
+        start[3 + i] = impact.qd_after[i];
+    }
+    // The hip torque whose double support reaches the toe-off angle at D.
+    let heel_down = std::cell::Cell::new(None);
+    let ends = std::cell::RefCell::new(Vec::new());
+    let late = |tau: f64| {
+        let end = periodic::double_support_to_toe_off(
+            &stance,
+            impact.toe,
+            &start,
+            [tau, 0.0],
+            a,
+            2.0 * t_double,
+            &settings.options,
+        )
+        .ok()?;
+        match end {
+            periodic::DoubleSupportEnd::ToeOff { t_s, y } => {
+                ends.borrow_mut().push((tau, y));
+                Some(t_s - t_double)
+            }
+            periodic::DoubleSupportEnd::NoToeOff { t_s } => Some(t_s - t_double),
+            periodic::DoubleSupportEnd::HeelDown { t_s } => {
+                heel_down.set(Some((tau, t_s)));
+                None
+            }
+        }
+    };
+    // Scan the plausible torques for a bracket of D, then solve inside it.
+    let limit_nm = settings.max_torque_nm_per_kg * params.total_mass_kg;
+    let scan: Vec<(f64, Option<f64>)> = (0..TORQUE_SCAN)
+        .map(|i| {
+            let tau = limit_nm * (2.0 * i as f64 / (TORQUE_SCAN - 1) as f64 - 1.0);
+            (tau, late(tau))
+        })
+        .collect();
+    let bracket = scan.windows(2).find_map(|w| match (w[0], w[1]) {
+        ((t0, Some(v0)), (t1, Some(v1))) if v0 * v1 <= 0.0 => Some((t0, t1)),
+        _ => None,
+    });
+    let Some((tau_lo, tau_hi)) = bracket else {
+        let lasts: Vec<f64> = scan
+            .iter()
+            .filter_map(|(_, v)| v.map(|v| v + t_double))
+            .collect();
+        let (shortest, longest) = lasts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        return Err(Infeasible::NoDoubleSupport {
+            detail: if lasts.is_empty() {
+                format!(
+                    "under every hip torque within ±{limit_nm:.0} N m the trailing heel comes down \
+                     before toe-off"
+                )
+            } else {
+                format!(
+                    "under hip torques within ±{limit_nm:.0} N m the double support lasts \
+                     {shortest:.4}..{longest:.4} s; the design needs D = {t_double:.4} s"
+                )
+            },
+        });
+    };
+    let tau = periodic::secant_root(late, tau_lo, tau_hi, 1e-11, 40).ok_or_else(|| {
+        Infeasible::NoDoubleSupport {
+            detail: match heel_down.get() {
+                Some((tau, t_s)) => format!(
+                    "no hip torque makes the double support last D = {t_double:.4} s: under \
+                     {tau:.2} N m the trailing heel comes down at {t_s:.4} s"
+                ),
+                None => format!("no hip torque makes the double support last D = {t_double:.4} s"),
+            },
+        }
+    })?;
+    let y = ends
+        .borrow()
+        .iter()
+        .rev()
+        .find(|(t, _)| *t == tau)
+        .expect("the root was a toe-off")
+        .1;
+    Ok(Step {
+        q0,
+        qd0,
+        target,
+        shot,
+        setup,
+        hip_torque_nm: tau,
+        theta_at_toe_off: y[0],
+        q_at_toe_off: [y[0], y[1], y[2]],
+    })
+}
+
+/// The stability index and the whole cycle of a designed step: one step, toe-off to
+/// toe-off, under the designed double-support torques.
+fn finish_walk(
+    g: &GaitParams,
+    settings: &WalkSettings,
+    params: &Params,
+    step: Step,
+) -> Result<WalkReport, Infeasible> {
+    let Step {
+        q0,
+        qd0,
+        target,
+        shot,
+        setup,
+        hip_torque_nm,
+        q_at_toe_off,
+        ..
+    } = step;
+    let max_diff =
+        |a: &[f64; 3], b: &[f64; 3]| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+    // θ and the foot angle agree at the fixed point; φ must be on the same branch.
+    let branch_gap = max_diff(&q_at_toe_off, &q0);
+    if branch_gap > 1e-6 {
+        return Err(Infeasible::NoDoubleSupport {
+            detail: format!(
+                "the double support reaches the toe-off stance angle with the trailing knee on the \
+                 other branch ({:.3} deg from the designed configuration)",
+                branch_gap.to_degrees()
+            ),
+        });
+    }
+    let t_swing = g.swing_time_s();
     let j = jacobian(&setup, &Vector3::from(qd0)).map_err(|e| Infeasible::SimulationFailed {
         detail: e.to_string(),
     })?;
@@ -366,22 +651,92 @@ fn try_walk_from(
             detail: format!("singular shooting Jacobian (singular values {smax:e}, {smin:e})"),
         });
     }
-
-    // The whole cycle.
-    let fail = |e: crate::cycle::SimError| Infeasible::SimulationFailed {
-        detail: e.to_string(),
+    let torques = DoubleSupportTorques {
+        hip_nm: hip_torque_nm,
+        knee_nm: 0.0,
     };
     let gait = Gait {
         q0_rad: q0,
         qdot0_rad_s: qd0,
+        double_support: Some(torques),
     };
-    let mut sim = Simulation::new(params, gait, settings.options).map_err(fail)?;
-    let t_max = t_swing + 3.0;
+    let sim = run_steps(params, gait, settings.options, 1)?;
+    check_swing(&sim, t_swing)?;
+    let ev = |k: EventKind| sim.events().iter().find(|e| e.kind == k);
+    let knee_lock_t = ev(EventKind::KneeLock)
+        .ok_or(Infeasible::KneeNeverLocks)?
+        .t_s;
+    let hs_t = ev(EventKind::HeelStrike).expect("checked").t_s;
+    let Some(to) = ev(EventKind::ToeOff) else {
+        return Err(Infeasible::NoToeOff {
+            detail: sim
+                .end_reason()
+                .map_or("no toe-off".into(), |r| r.message()),
+        });
+    };
+    let step = &sim.steps()[0];
+    Ok(WalkReport {
+        q0_rad: q0,
+        qdot0_rad_s: qd0,
+        q_heel_strike_rad: target,
+        swing_time_s: hs_t,
+        swing_time_design_s: t_swing,
+        step_time_design_s: g.step_length_m / g.speed_m_s,
+        step_time_s: to.t_s,
+        knee_lock_t_s: knee_lock_t,
+        heel_strike_t_s: hs_t,
+        toe_off_t_s: to.t_s,
+        double_support_s: to.t_s - hs_t,
+        simulated_speed_m_s: step.speed_m_s,
+        step_length_m: step.step_length_m,
+        knee_lock_loss_j: step.knee_lock_loss_j,
+        heel_strike_loss_j: step.heel_strike_loss_j,
+        layout_change_j: step.layout_change_j,
+        viscous_loss_j: step.viscous_loss_j,
+        double_support_work_j: step.input_work_j,
+        toe_off_work_j: step.muscle_work_j,
+        muscle_work_j: step.input_work_j + step.muscle_work_j,
+        energy_lost_j: step.energy_lost_j,
+        energy_lost_per_m_j: step.energy_lost_per_m_j,
+        cost_of_transport: step.cost_of_transport,
+        books_residual_j: step.books_residual_j(),
+        stability_index: 1.0 / smin,
+        sensitivity_s: smax,
+        cycle_closure_rad: max_diff(&to.q_rad, &q0),
+        cycle_closure_rad_s: max_diff(&to.qdot_after_rad_s, &qd0),
+        toe_off_velocity_change_rad_s: max_diff(&to.qdot_before_rad_s, &qd0),
+        double_support_torques: torques,
+        shooting_iterations: shot.iterations,
+        shooting_residual_rad: shot.residual_rad,
+    })
+}
+
+/// Run `gait` from toe-off until `steps` steps are complete (0: until the first heel
+/// strike, stopping just after it).
+pub fn run_steps(
+    params: &Params,
+    gait: Gait,
+    mut options: SimOptions,
+    steps: usize,
+) -> Result<Simulation, Infeasible> {
+    let fail = |e: crate::cycle::SimError| Infeasible::SimulationFailed {
+        detail: e.to_string(),
+    };
+    if steps == 0 {
+        options.stop_after_heel_strikes = Some(1);
+    }
+    let mut sim = Simulation::new(*params, gait, options).map_err(fail)?;
+    let t_max = options.max_swing_s * (steps.max(1) + 1) as f64;
     let mut t = 0.0;
-    while sim.steps().is_empty() && sim.end_reason().is_none() && t < t_max {
+    while sim.steps().len() < steps.max(1) && sim.end_reason().is_none() && t < t_max {
         t += 0.05;
         sim.advance_to(t).map_err(fail)?;
     }
+    Ok(sim)
+}
+/// The swing of the run's first step: a heel strike with the knee locked, no scuff,
+/// at the designed swing time.
+fn check_swing(sim: &Simulation, t_swing: f64) -> Result<(), Infeasible> {
     if let Some(EndReason::HeelStrikeKneeFlexed {
         t_s,
         knee_flexion_deg,
@@ -392,8 +747,10 @@ fn try_walk_from(
             knee_flexion_deg: *knee_flexion_deg,
         });
     }
-    let ev = |k: EventKind| sim.events().iter().find(|e| e.kind == k);
-    let hs = ev(EventKind::HeelStrike);
+    let hs = sim
+        .events()
+        .iter()
+        .find(|e| e.kind == EventKind::HeelStrike);
     if let Some(w) = sim
         .warnings()
         .iter()
@@ -421,44 +778,5 @@ fn try_walk_from(
             ),
         });
     }
-    let hs_t = hs.t_s;
-    let Some(to) = ev(EventKind::ToeOff) else {
-        return Err(Infeasible::NoToeOff {
-            detail: sim
-                .end_reason()
-                .map_or(format!("no toe-off by t = {t:.2} s"), |r| r.message()),
-        });
-    };
-    let to_t = to.t_s;
-    let closure = (0..3)
-        .map(|i| (to.q_rad[i] - q0[i]).abs())
-        .fold(0.0, f64::max);
-    let step = &sim.steps()[0];
-    Ok(WalkReport {
-        q0_rad: q0,
-        qdot0_rad_s: qd0,
-        q_heel_strike_rad: target,
-        swing_time_s: t_swing,
-        step_time_design_s: g.step_length_m / g.speed_m_s,
-        knee_lock_t_s: knee_lock_t,
-        heel_strike_t_s: hs_t,
-        toe_off_t_s: to_t,
-        double_support_s: to_t - hs_t,
-        simulated_speed_m_s: step.speed_m_s,
-        step_length_m: step.step_length_m,
-        knee_lock_loss_j: step.knee_lock_loss_j,
-        heel_strike_loss_j: step.heel_strike_loss_j,
-        layout_change_j: step.layout_change_j,
-        viscous_loss_j: step.viscous_loss_j,
-        muscle_work_j: step.muscle_work_j,
-        energy_lost_j: step.energy_lost_j,
-        energy_lost_per_m_j: step.energy_lost_per_m_j,
-        cost_of_transport: step.cost_of_transport,
-        books_residual_j: step.books_residual_j(),
-        stability_index: 1.0 / smin,
-        sensitivity_s: smax,
-        cycle_closure_rad: closure,
-        shooting_iterations: shot.iterations,
-        shooting_residual_rad: shot.residual_rad,
-    })
+    Ok(())
 }
