@@ -9,6 +9,8 @@
 //! [gait]            # toe-off state
 //! q0_deg = [11.3, -5.44, -37.0]
 //! qdot0_deg_s = [-71.15, 521.3, -909.85]
+//! double_support_hip_nm = 42.7   # constant torques in every double support (a designed walk's)
+//! double_support_knee_nm = 0.0
 //! [options]
 //! impact_law = "physical"   # or "thesis"
 //! integrator = "dopri"      # or "rk4"
@@ -253,6 +255,19 @@ impl ModelConfig {
                 "params" => params.push(table),
                 "gait" => {
                     for (key, v) in table {
+                        if let Some(joint) = match key.as_str() {
+                            "double_support_hip_nm" => Some(0),
+                            "double_support_knee_nm" => Some(1),
+                            _ => None,
+                        } {
+                            let x = v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+                            let x = x.ok_or_else(|| {
+                                err(format!("[gait] {key} must be a number (N m), found {v}"))
+                            })?;
+                            let ds = self.gait.double_support.get_or_insert_default();
+                            *[&mut ds.hip_nm, &mut ds.knee_nm][joint] = x;
+                            continue;
+                        }
                         let (slot, scale) = match key.as_str() {
                             "q0_deg" => (&mut self.gait.q0_rad, 1f64.to_radians()),
                             "q0_rad" => (&mut self.gait.q0_rad, 1.0),
@@ -260,7 +275,8 @@ impl ModelConfig {
                             "qdot0_rad_s" => (&mut self.gait.qdot0_rad_s, 1.0),
                             _ => {
                                 return Err(err(format!(
-                                    "[gait] unknown key '{key}' (known: q0_deg, q0_rad, qdot0_deg_s, qdot0_rad_s)"
+                                    "[gait] unknown key '{key}' (known: q0_deg, q0_rad, qdot0_deg_s, qdot0_rad_s, \
+                                     double_support_hip_nm, double_support_knee_nm)"
                                 )));
                             }
                         };

@@ -4,7 +4,7 @@
 use crate::gait::optimize::{Bounds, optimize};
 use crate::gait::svg::{MapKind, write_map};
 use crate::gait::sweep::{self, Axis, Grid, SweepTable};
-use crate::gait::{GaitParams, WalkOutcome, WalkSettings, construct_walk};
+use crate::gait::{GaitParams, WalkOutcome, WalkReport, WalkSettings, construct_walk};
 use crate::model::Params;
 use crate::shard::Shard;
 use clap::Args;
@@ -32,7 +32,13 @@ fn settings(params: &[String]) -> Result<WalkSettings, String> {
 
 #[derive(Args, Debug)]
 #[command(after_help = "Example:\n  \
-    walkcycle gait --speed 1.0 --step-length 0.5 --swing-fraction 0.5 --toe-off-angle-deg 20 --json")]
+    walkcycle gait --speed 1.2 --step-length 0.6 --swing-fraction 0.9 --toe-off-angle-deg 20 --json\n  \
+    walkcycle gait --speed 1.2 --step-length 0.6 --swing-fraction 0.9 --toe-off-angle-deg 20 --out-model walk.toml\n  \
+    walkcycle simulate --model walk.toml --steps 10   # the designed walk, step after step\n\n\
+A designed walk repeats: its double support runs under a constant hip torque that makes it\n\
+last the designed (1 - F) S / V, and its toe-off state is the one that double support returns\n\
+to (docs/gait.md). A design that cannot repeat is reported with its reason and the nearest\n\
+design (same V and A) that can.")]
 pub struct GaitArgs {
     /// Walking speed V (m/s).
     #[arg(long, value_name = "V")]
@@ -52,6 +58,69 @@ pub struct GaitArgs {
     /// Print the walk as JSON (schema walkcycle.gait/1).
     #[arg(long)]
     pub json: bool,
+    /// Write the walk as a model file (TOML: the toe-off angle, the --param values,
+    /// the toe-off state and the double-support torques) for `simulate --model`, the
+    /// FMU's model_file and the C ABI's wc_model_load_model_file.
+    #[arg(long = "out-model", value_name = "FILE")]
+    pub out_model: Option<PathBuf>,
+}
+
+/// The model file of a designed walk: every boundary walks it step after step.
+pub fn model_file_text(params: &[String], g: &GaitParams, w: &WalkReport) -> String {
+    let mut s =
+        String::from("# A designed walk (walkcycle gait): it repeats step after step.\n[params]\n");
+    let _ = writeln!(s, "toe_off_angle = {:?}", g.toe_off_angle_rad);
+    for p in params {
+        if let Some((name, value)) = p.split_once('=') {
+            let _ = writeln!(s, "{} = {}", name.trim(), value.trim());
+        }
+    }
+    let ds = w.double_support_torques;
+    let _ = writeln!(
+        s,
+        "[gait]\nq0_rad = {:?}\nqdot0_rad_s = {:?}",
+        w.q0_rad, w.qdot0_rad_s
+    );
+    let _ = writeln!(
+        s,
+        "double_support_hip_nm = {:?}\ndouble_support_knee_nm = {:?}",
+        ds.hip_nm, ds.knee_nm
+    );
+    s
+}
+
+/// The feasible design nearest `g` with the same speed and toe-off angle: swing
+/// fractions in steps of 0.01 and step lengths in steps of 0.05 m, nearest first
+/// (|ΔF| + |ΔS|/m), tried eight at a time in parallel.
+pub fn nearest_feasible(g: &GaitParams, s: &WalkSettings) -> Option<WalkOutcome> {
+    use rayon::prelude::*;
+    let mut candidates = Vec::new();
+    for i_f in 0..=60 {
+        for i_s in -3..=3 {
+            let f = 0.35 + 0.01 * i_f as f64;
+            let step = g.step_length_m + 0.05 * i_s as f64;
+            if f < 0.96 && step > 0.0 && (f, step) != (g.swing_fraction, g.step_length_m) {
+                let d = (f - g.swing_fraction).abs() + (step - g.step_length_m).abs();
+                candidates.push((d, f, step));
+            }
+        }
+    }
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    candidates.chunks(8).find_map(|chunk| {
+        chunk
+            .par_iter()
+            .map(|&(_, f, step)| {
+                let c = GaitParams {
+                    swing_fraction: f,
+                    step_length_m: step,
+                    ..*g
+                };
+                construct_walk(&c, s)
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .find(|o| o.feasible())
+    })
 }
 
 pub fn walk_text(o: &WalkOutcome) -> String {
@@ -86,19 +155,25 @@ pub fn walk_text(o: &WalkOutcome) -> String {
             );
             let _ = writeln!(
                 s,
+                "double support: hip torque {:.3} N m (work {:.4} J); toe-off velocity change {:.4} J",
+                w.double_support_torques.hip_nm, w.double_support_work_j, w.toe_off_work_j
+            );
+            let _ = writeln!(
+                s,
                 "muscle work {:.4} J/step; {:.4} J/m lost; cost of transport {:.5}; books residual {:.2e} J",
                 w.muscle_work_j, w.energy_lost_per_m_j, w.cost_of_transport, w.books_residual_j
             );
             let _ = writeln!(
                 s,
                 "stability index {:.4} 1/s (sensitivity {:.4} s); simulated step {:.4} m in {:.4} s ({:.4} m/s); \
-                 cycle closure {:.3} deg",
+                 cycle closure {:.2e} rad, {:.2e} rad/s",
                 w.stability_index,
                 w.sensitivity_s,
                 w.step_length_m,
-                w.toe_off_t_s,
+                w.step_time_s,
                 w.simulated_speed_m_s,
-                w.cycle_closure_rad.to_degrees()
+                w.cycle_closure_rad,
+                w.cycle_closure_rad_s
             );
         }
         (None, Some(r)) => {
@@ -118,11 +193,34 @@ pub fn run_gait(a: &GaitArgs) -> Result<(), String> {
         toe_off_angle_rad: a.toe_off_angle_deg.to_radians(),
     };
     let o = construct_walk(&g, &s);
+    let nearest = if o.feasible() {
+        None
+    } else {
+        nearest_feasible(&g, &s)
+    };
+    if let (Some(path), Some(w)) = (&a.out_model, &o.walk) {
+        std::fs::write(path, model_file_text(&a.params, &g, w))
+            .map_err(|e| format!("--out-model {}: {e}", path.display()))?;
+    }
     if a.json {
-        let doc = serde_json::json!({ "schema": "walkcycle.gait/1", "outcome": o });
+        let mut doc = serde_json::json!({ "schema": "walkcycle.gait/1", "outcome": o });
+        if !o.feasible() {
+            doc["nearest_feasible"] = serde_json::to_value(&nearest).map_err(|e| e.to_string())?;
+        }
         super::print_json(&doc)?;
     } else {
         print!("{}", walk_text(&o));
+        if !o.feasible() {
+            match &nearest {
+                Some(n) => print!("nearest feasible walk:\n{}", walk_text(n)),
+                None => println!(
+                    "no feasible walk nearby (swing fractions 0.35-0.95, step lengths within 0.15 m)"
+                ),
+            }
+        }
+    }
+    if a.out_model.is_some() && !o.feasible() {
+        return Err("--out-model: no walk to write (the design is infeasible)".into());
     }
     Ok(())
 }
