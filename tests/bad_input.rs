@@ -152,15 +152,16 @@ fn a_joint_fit_ends_within_its_budget() {
 fn a_stepwise_diagnosis_ends_within_its_budget() {
     let _one_at_a_time = timed();
     // Each fit of the stepwise path once started a new deadline of its own: a 2 s
-    // budget ran for 8 s.
+    // budget ran for 8 s. Half a second is well below what the whole path takes on
+    // an idle machine (about 1.4 s), and above what one of its fits takes.
     let mut req = FitRequest::new(ModelConfig::default(), trial2());
     req.diagnosis.stepwise_max_effects = Some(3);
-    req.budget = Budget::with_seconds(2.0).unwrap();
+    req.budget = Budget::with_seconds(0.5).unwrap();
     let started = Instant::now();
     let r = run_diagnosis(&req, &|| {});
     let took = started.elapsed();
-    assert!(within_budget(took, 2.0), "took {took:?}");
-    let e = r.err().expect("a stepwise diagnosis takes more than 2 s");
+    assert!(within_budget(took, 0.5), "took {took:?}");
+    let e = r.err().expect("a stepwise diagnosis takes more than 0.5 s");
     assert_eq!(e.kind, RequestErrorKind::Budget, "{e}");
 }
 
