@@ -204,7 +204,13 @@ const FIT_KEYS: &[&str] = &["free", "method", "add", "fix_initial_state"];
 
 /// The keys only a diagnosis's options JSON has (what is free and added is the
 /// diagnosis's own business).
-const DIAGNOSIS_KEYS: &[&str] = &["noise_deg", "filtered", "stepwise", "max_effects"];
+const DIAGNOSIS_KEYS: &[&str] = &[
+    "noise_deg",
+    "filtered",
+    "stepwise",
+    "max_effects",
+    "thesis_walker",
+];
 
 /// A model file's text handed over by a program (the C ABI's `model_toml`). The
 /// thesis's errata are not taken from it: a program asks for them explicitly, with
@@ -316,6 +322,8 @@ impl FitRequest {
     /// A diagnosis request from a JSON object of options: only the keys that apply to
     /// a diagnosis, `{"added_mass": [...], "anchor_toe_off": true, "model_toml": "...",
     /// "noise_deg": 1.0, "filtered": false, "stepwise": true, "max_effects": 3}`.
+    /// A swing of a trial is diagnosed against the walker scaled to its subject, as
+    /// `walkcycle diagnose` does, unless `"thesis_walker": true`.
     pub fn diagnosis_from_json(
         data: &Path,
         options_json: Option<&str>,
@@ -411,6 +419,9 @@ impl FitRequest {
             ),
             None => None,
         };
+        if known.contains(&"thesis_walker") {
+            r.subject_walker = !flag("thesis_walker")?;
+        }
         if flag("stepwise")? {
             r.diagnosis.stepwise_max_effects =
                 Some(max_effects.unwrap_or(stepwise::DEFAULT_MAX_EFFECTS));

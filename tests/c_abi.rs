@@ -1471,7 +1471,7 @@ fn fit_and_diagnose_json_are_the_documents_the_cli_prints() {
             diag_opts(diagnosis_options_err(r#"{"free": ["b3"]}"#)),
             "options JSON: unknown key 'free' (known: added_mass, anchor_toe_off, model_toml, \
              thesis_erratum, accept_implausible, time_offset_s, max_seconds, noise_deg, filtered, \
-             stepwise, max_effects)",
+             stepwise, max_effects, thesis_walker)",
         ),
         (
             "diagnose_bad_added_mass",

@@ -290,6 +290,9 @@ pub unsafe extern "C" fn wc_diagnose_json(
 ///   "stepwise": false              forward selection, the path in "path" (--stepwise)
 ///   "max_effects": 3               with "stepwise": at most this many effects
 ///                                  (--max-effects)
+///   "thesis_walker": false         a swing of a trial with joint centres is diagnosed
+///                                  against the walker scaled to its subject unless
+///                                  true (--thesis-walker)
 /// The fit options of wc_fit_json ("free", "add", ...) are refused: a diagnosis
 /// chooses what to free and add itself.
 ///
