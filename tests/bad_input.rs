@@ -6,7 +6,7 @@
 
 mod common;
 
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -374,19 +374,7 @@ fn write_csv(name: &str, mut f: impl FnMut(&mut Measurement)) -> PathBuf {
 }
 
 fn c_inverse(path: &Path, options: &str) -> (i32, String) {
-    let p = CString::new(s(path)).unwrap();
-    let o = CString::new(options).unwrap();
-    let mut out = std::ptr::null_mut();
-    let rc = unsafe { wc_inverse_dynamics_json(p.as_ptr(), o.as_ptr(), &mut out) };
-    if out.is_null() {
-        let msg = unsafe { CStr::from_ptr(wc_last_error_message()) };
-        return (rc, msg.to_string_lossy().into_owned());
-    }
-    let text = unsafe { CStr::from_ptr(out) }
-        .to_string_lossy()
-        .into_owned();
-    unsafe { wc_string_free(out) };
-    (rc, text)
+    common::c_json_document(wc_inverse_dynamics_json, path, options)
 }
 
 #[test]

@@ -5,9 +5,7 @@
 
 mod common;
 
-use std::ffi::{CStr, CString};
 use std::path::{Path, PathBuf};
-use std::ptr;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -184,19 +182,7 @@ fn a_batch_row_of_accepted_implausible_data_carries_its_warning() {
 }
 
 fn c_fit(path: &Path, options: &str) -> (i32, String) {
-    let p = CString::new(path.to_str().unwrap()).unwrap();
-    let o = CString::new(options).unwrap();
-    let mut out = ptr::null_mut();
-    let rc = unsafe { wc_fit_json(p.as_ptr(), o.as_ptr(), &mut out) };
-    if out.is_null() {
-        let msg = unsafe { CStr::from_ptr(wc_last_error_message()) };
-        return (rc, msg.to_string_lossy().into_owned());
-    }
-    let text = unsafe { CStr::from_ptr(out) }
-        .to_string_lossy()
-        .into_owned();
-    unsafe { wc_string_free(out) };
-    (rc, text)
+    common::c_json_document(wc_fit_json, path, options)
 }
 
 #[test]
