@@ -19,7 +19,8 @@ use std::path::PathBuf;
     walkcycle inverse-dynamics --data swing.csv --out torques.csv --report id/\n  \
     walkcycle inverse-dynamics --data data/c3d/Vicon_analysis.c3d --preset realistic-segments\n  \
     walkcycle inverse-dynamics --data data/c3d/Vicon_analysis.c3d --preset realistic-segments --param L=0.862 --param L1_frac=0.482\n  \
-    walkcycle inverse-dynamics --data walk_IK.mot --grf walk_grf.mot --leg l --swing 2\n\n\
+    walkcycle inverse-dynamics --data walk_IK.mot --grf walk_grf.mot --leg l --swing 2\n  \
+    walkcycle inverse-dynamics --data walk_IK.mot --grf walk_grf.mot --opensim-id walk_ID.sto --preset realistic-segments\n\n\
     Torques in N m, positive when they flex the joint (hip flexion = sigma - theta, knee \
     flexion = sigma - phi; the stance-ankle torque turns theta counter-clockwise), as the \
     C ABI's torque callback. torque = inertia + velocity + gravity is the net joint torque \
@@ -30,7 +31,8 @@ use std::path::PathBuf;
     the lock stays in the remainder. A C3D file's Plug-in Gait moments (internal, \
     extension positive, N m/kg) are compared with the net hip and knee torques after the \
     sign change, times the model's body mass, as stored and low-passed by the angles' own \
-    filter. A trial's swing is filtered together with up to 1 s of the trial on each side, \
+    filter; an OpenSim inverse-dynamics result (--opensim-id) is compared as stored (its \
+    knee_angle moment negated: knee_angle is negative in flexion). A trial's swing is filtered together with up to 1 s of the trial on each side, \
     so its ends need no padding. Scale the walker to the subject (the --param L=... \
     --param L1_frac=... that `walkcycle swings` prints for a trial from joint centres) before \
     comparing segments. See docs/inverse_dynamics.md.")]
@@ -52,6 +54,12 @@ pub struct InverseArgs {
     /// model's total mass (`--param total_mass_kg=...`).
     #[arg(long = "body-mass-kg", value_name = "KG")]
     pub body_mass_kg: Option<f64>,
+    /// An OpenSim inverse-dynamics result of the same trial (the generalized forces
+    /// `.sto` OpenSim's InverseDynamicsTool writes, N m): each swing's net hip and knee
+    /// torques are compared with its `hip_flexion_*_moment` and `knee_angle_*_moment`
+    /// (correlation and range ratio; the rows matched to the trial's samples by time).
+    #[arg(long = "opensim-id", value_name = "ID.sto")]
+    pub opensim_id: Option<PathBuf>,
     /// Known added point masses, as for `walkcycle fit`.
     #[arg(long = "added-mass", value_name = "SPEC")]
     pub added_mass: Vec<String>,
@@ -95,6 +103,7 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
         .refuse_for_csv()?;
     }
     req.added_mass = a.added_mass.clone();
+    req.opensim_id = a.opensim_id.clone();
     req.accept_implausible = a.accept_implausible;
     let body = match a.body_mass_kg {
         Some(m) if m.is_finite() && (10.0..=300.0).contains(&m) => BodyMass {
@@ -248,8 +257,8 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>, body: &BodyMass) -> 
              measured ankle moment (the foot, the stance knee and the ground reaction \
              are not in the model)"
         );
+        let figure = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
         if let Some(r) = &swing.reference {
-            let figure = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
             for (name, g) in [("hip", &r.hip), ("knee", &r.knee)] {
                 let same_band = g.filtered.map_or(String::new(), |f| {
                     format!(
@@ -265,6 +274,17 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>, body: &BodyMass) -> 
                     figure(g.amplitude_ratio),
                     g.samples,
                     r.body_mass_kg
+                );
+            }
+        }
+        if let Some(r) = &swing.opensim {
+            for (name, g) in [("hip", &r.hip), ("knee", &r.knee)] {
+                let _ = writeln!(
+                    o,
+                    "OpenSim inverse dynamics {name}: correlation {}, amplitude ratio {} ({} samples)",
+                    figure(g.correlation),
+                    figure(g.amplitude_ratio),
+                    g.samples
                 );
             }
         }

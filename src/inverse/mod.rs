@@ -28,6 +28,7 @@
 //!   braking of knee extension in terminal swing), which a cut would erase.
 
 pub mod muscles;
+pub mod opensim_id;
 pub mod reference;
 pub mod screen;
 

@@ -1,5 +1,6 @@
 //! Agreement of the inverse dynamics with the joint moments another tool computed on
-//! the same trial (a C3D file's Plug-in Gait `LHipMoment`, `LKneeMoment`, …).
+//! the same trial (a C3D file's Plug-in Gait `LHipMoment`, `LKneeMoment`, …; an
+//! OpenSim inverse-dynamics result, [`super::opensim_id`]).
 //!
 //! Plug-in Gait stores the sagittal **internal** moment per kilogram of body mass,
 //! positive for hip and knee extension ([`crate::data::plugin_gait`]); walkcycle's
@@ -142,31 +143,56 @@ pub fn compare(
     body_mass_kg: f64,
     filter: Option<Butterworth2>,
 ) -> ReferenceAgreement {
+    // Internal, extension positive, per kg → walkcycle's sign (flexing positive), N m.
+    let nm = |per_kg: &[f64]| -> Vec<f64> { per_kg.iter().map(|v| -v * body_mass_kg).collect() };
+    let along = TrialReference {
+        hip_nm: &nm(&reference.hip_nm_per_kg),
+        knee_nm: &nm(&reference.knee_nm_per_kg),
+        valid: &reference.valid,
+    };
+    let [hip, knee] = compare_nm(swing, trusted, &along, first_sample, filter);
+    ReferenceAgreement {
+        convention: reference.convention.clone(),
+        body_mass_kg,
+        hip,
+        knee,
+    }
+}
+
+/// Another tool's hip and knee moments of one leg over a whole trial, one value per
+/// trial sample, already in walkcycle's sign (positive flexing) and N m.
+#[derive(Debug, Clone, Copy)]
+pub struct TrialReference<'a> {
+    pub hip_nm: &'a [f64],
+    pub knee_nm: &'a [f64],
+    /// False where the tool gave no moment.
+    pub valid: &'a [bool],
+}
+
+/// The hip's and the knee's agreement of `swing` with `reference` over the swing's
+/// samples that are trusted and valid in the reference (see [`compare`]).
+pub fn compare_nm(
+    swing: &SwingTorques,
+    trusted: &[bool],
+    reference: &TrialReference,
+    first_sample: usize,
+    filter: Option<Butterworth2>,
+) -> [JointAgreement; 2] {
     let n = swing.time_s.len();
     let used: Vec<usize> = (0..n)
         .filter(|&k| trusted[k] && reference.valid.get(first_sample + k) == Some(&true))
         .collect();
     let span = first_sample..first_sample + n;
-    let joint = |j: usize, per_kg: &[f64]| {
+    let joint = |j: usize, theirs_nm: &[f64]| {
         let ours: Vec<f64> = used.iter().map(|&k| swing.torque_nm.joint(j)[k]).collect();
-        let theirs: Vec<f64> = used
-            .iter()
-            .map(|&k| -per_kg[first_sample + k] * body_mass_kg)
-            .collect();
+        let theirs: Vec<f64> = used.iter().map(|&k| theirs_nm[first_sample + k]).collect();
         let filtered: Option<Vec<f64>> = filter.as_ref().and_then(|f| {
-            let runs = filtered_runs(per_kg, &reference.valid, span.clone(), f);
-            used.iter()
-                .map(|&k| runs[first_sample + k].map(|v| -v * body_mass_kg))
-                .collect()
+            let runs = filtered_runs(theirs_nm, reference.valid, span.clone(), f);
+            used.iter().map(|&k| runs[first_sample + k]).collect()
         });
         agreement(&ours, &theirs, filtered.as_deref())
     };
-    ReferenceAgreement {
-        convention: reference.convention.clone(),
-        body_mass_kg,
-        hip: joint(HIP, &reference.hip_nm_per_kg),
-        knee: joint(KNEE, &reference.knee_nm_per_kg),
-    }
+    [joint(HIP, reference.hip_nm), joint(KNEE, reference.knee_nm)]
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ use crate::data::{
     Measurement, PlausibilityWarning, Rules, TrialOptions, is_trial_path, plausibility,
     read_measurement_csv, read_swings,
 };
+use crate::inverse::opensim_id::{OpenSimAgreement, read_opensim_id};
 use crate::inverse::reference::{ReferenceAgreement, compare};
 use crate::inverse::screen::trusted_samples;
 use crate::inverse::{InverseError, Kinematics, ModelUnderTest, SwingTorques, swing_torques};
@@ -41,6 +42,9 @@ pub struct InverseDynamicsRequest {
     /// The swing itself, when a program hands it over as arrays rather than a file
     /// (`data` is then its label): used instead of reading `data`.
     pub measurement: Option<Measurement>,
+    /// An OpenSim inverse-dynamics result (`.sto`) of the same trial, to compare each
+    /// swing's hip and knee torques with.
+    pub opensim_id: Option<PathBuf>,
 }
 
 /// The keys `wc_inverse_dynamics_json`'s options may hold.
@@ -53,6 +57,7 @@ const KEYS: &[&str] = &[
     "grf",
     "events",
     "accept_implausible",
+    "opensim_id",
 ];
 
 impl InverseDynamicsRequest {
@@ -67,14 +72,15 @@ impl InverseDynamicsRequest {
             swing: None,
             accept_implausible: false,
             measurement: None,
+            opensim_id: None,
         }
     }
 
     /// A request from a JSON object of options (the C ABI's `options_json`):
     /// `{"model_toml": "...", "added_mass": ["shank:1lb@ankle"], "cutoff_hz": 6.0,
     ///   "leg": "left"|"right"|"both", "swing": 3, "grf": "walk_grf.mot",
-    ///   "events": "file"|"force_plates"|"kinematics"}`; `"cutoff_hz": 0` differentiates
-    /// unfiltered.
+    ///   "events": "file"|"force_plates"|"kinematics", "opensim_id": "walk_ID.sto"}`;
+    /// `"cutoff_hz": 0` differentiates unfiltered.
     pub fn from_json(data: &Path, options_json: Option<&str>) -> Result<Self, RequestError> {
         Self::from_json_text(data, options_json).map_err(RequestError::invalid)
     }
@@ -137,6 +143,7 @@ impl InverseDynamicsRequest {
                 .ok_or("options JSON: accept_implausible must be true or false")?;
         }
         r.trial.grf = text("grf")?.map(PathBuf::from);
+        r.opensim_id = text("opensim_id")?.map(PathBuf::from);
         r.trial.events = text("events")?
             .map(EventSource::parse)
             .transpose()
@@ -182,6 +189,8 @@ pub struct InverseSwing {
     /// The samples the filter's end effects leave alone.
     pub trusted: Vec<bool>,
     pub reference: Option<ReferenceAgreement>,
+    /// Against the OpenSim inverse-dynamics result the request named.
+    pub opensim: Option<OpenSimAgreement>,
     /// What the plausibility rules found in its data and let through
     /// (`accept_implausible`).
     pub warnings: Vec<PlausibilityWarning>,
@@ -276,6 +285,17 @@ pub fn run_inverse_dynamics(
     let (source, swings, refused) = if req.measurement.is_none() && is_trial_path(&req.data) {
         trial_swings(req, &model)?
     } else {
+        if let Some(p) = &req.opensim_id {
+            return Err(RequestError::option(
+                "opensim_id",
+                format!(
+                    "{}: an OpenSim inverse-dynamics result is compared with a whole trial's \
+                     swings (.mot, .sto, .c3d, .trc); {} is one swing",
+                    p.display(),
+                    req.data.display()
+                ),
+            ));
+        }
         let m = match &req.measurement {
             Some(m) => m.clone(),
             None => read_measurement_csv(&req.data).map_err(|e| RequestError::data(e))?,
@@ -293,6 +313,7 @@ pub fn run_inverse_dynamics(
             torques,
             trusted,
             reference: None,
+            opensim: None,
             warnings,
         };
         (source, vec![swing], Vec::new())
@@ -304,6 +325,9 @@ pub fn run_inverse_dynamics(
             v["number"] = json!(s.number);
             if let Some(r) = &s.reference {
                 v["plugin_gait"] = json!(r);
+            }
+            if let Some(r) = &s.opensim {
+                v["opensim_id"] = json!(r);
             }
             v["warnings"] = json!(s.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>());
             v
@@ -349,6 +373,12 @@ fn trial_swings(
         .map(|fc| Butterworth2::low_pass(fc, cut.trial.rate_hz))
         .transpose()
         .map_err(|e| RequestError::option("cutoff_hz", e))?;
+    let opensim = req
+        .opensim_id
+        .as_deref()
+        .map(|p| read_opensim_id(p, &cut.trial.time_s, cut.trial.rate_hz))
+        .transpose()
+        .map_err(|e| RequestError::option("opensim_id", e))?;
     let mut out = Vec::new();
     let mut refused = Vec::new();
     for s in chosen {
@@ -375,11 +405,15 @@ fn trial_swings(
                 filter,
             )
         });
+        let opensim = opensim
+            .as_ref()
+            .map(|o| o.compare(&torques, &trusted, s.first_sample));
         out.push(InverseSwing {
             number: Some(s.number),
             torques,
             trusted,
             reference,
+            opensim,
             warnings,
         });
     }
