@@ -544,8 +544,44 @@ int wc_diagnose_options_json(const char *csv_path, const char *options_json, cha
 int wc_inverse_dynamics_json(const char *data_path, const char *options_json, char **json_out);
 
 /**
+ * A trial's EMG envelopes against the active joint torques of its swings: exactly the
+ * document of `walkcycle muscles --json` (schema walkcycle.muscles/1).
+ *
+ * `data_path`: a whole trial (.c3d with EMG channels in its ANALOG group; .mot, .sto,
+ * .trc with "emg_table"). `options_json`: NULL, "" or a JSON object with any of the keys
+ *   "model_toml": "..."            a model file's text (not a path)
+ *   "emg": "left.hip_flexors=EMG11,..."   which channel records which muscle
+ *   "emg_table": "emg.sto"         EMG from a CSV or Storage table on the trial's clock
+ *   "emg_band_hz": [20, 450]       band-pass edges
+ *   "envelope_hz": 6               envelope low-pass cutoff
+ *   "onset_fraction": 0.25         onset/offset threshold
+ *   "max_delay_ms": 150            largest electromechanical delay searched (0-500)
+ *   "cutoff_hz": 6                 the kinematics' low-pass; 0: unfiltered
+ *   "leg": "both"                  the swings of "left", "right" or "both" legs
+ *   "grf": "walk_grf.mot"          an OpenSim trial's ground-reaction file
+ *   "events": "file" | "force_plates" | "kinematics"   the gait events' source
+ * (the CLI's --model, --emg, --emg-table, --emg-band-hz, --envelope-hz,
+ * --onset-fraction, --max-delay-ms, --cutoff-hz, --leg, --grf, --events).
+ *
+ * On success returns WC_OK and stores in `*json_out` a NUL-terminated UTF-8 string
+ * allocated by the library: release it with wc_string_free. On error `*json_out` is
+ * set to NULL and the message tells why: NULL data_path or json_out
+ * (WC_ERR_NULL_POINTER); a file that cannot be read, a trial without EMG, every
+ * assigned channel unusable (flat, saturated, sampled below 500 Hz) (WC_ERR_DATA);
+ * a string that is not UTF-8, options that are not a JSON object or hold an unknown
+ * key or a wrong type, a mapping naming a channel the file lacks (the message lists
+ * those it has), processing settings out of range (WC_ERR_INVALID_ARGUMENT).
+ *
+ * # Safety
+ * `data_path` and `options_json` are NULL or NUL-terminated strings; `json_out` is
+ * NULL or points to a writable `char *`.
+ */
+int wc_muscles_json(const char *data_path, const char *options_json, char **json_out);
+
+/**
  * Release a string returned by wc_fit_json, wc_diagnose_json,
- * wc_diagnose_options_json, wc_inverse_dynamics_json or wc_model_warnings_json. NULL is ignored.
+ * wc_diagnose_options_json, wc_inverse_dynamics_json, wc_muscles_json or
+ * wc_model_warnings_json. NULL is ignored.
  * The string is invalid afterwards; release each string once, and never pass other
  * pointers (not even from malloc).
  *

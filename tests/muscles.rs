@@ -345,3 +345,91 @@ fn bad_channels_and_mappings_are_refused_by_name() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_c_abi_gives_the_cli_s_document_and_refuses_bad_calls_by_status() {
+    use walkcycle::capi::{WC_ERR_DATA, WC_ERR_INVALID_ARGUMENT, wc_muscles_json};
+    let trial = vicon();
+    let call = |options: &str| common::c_json_document(wc_muscles_json, Path::new(&trial), options);
+    // The same request through the C ABI and the CLI: the same document, printed the
+    // same (the CLI adds a newline).
+    let (rc, text) = call(
+        r#"{"emg": "left.hip_flexors=EMG11,right.hip_flexors=EMG12", "max_delay_ms": 120,
+            "leg": "right"}"#,
+    );
+    assert_eq!(rc, 0, "{text}");
+    let (code, stdout, stderr) = common::cli(&[
+        "muscles",
+        "--data",
+        &trial,
+        "--emg",
+        "left.hip_flexors=EMG11,right.hip_flexors=EMG12",
+        "--max-delay-ms",
+        "120",
+        "--leg",
+        "r",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(format!("{text}\n"), stdout, "wc_muscles_json vs the CLI");
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert!(schema().iter_errors(&v).next().is_none());
+    assert_eq!(v["processing"]["max_delay_s"], 0.12);
+    let swings = v["swings"].as_array().unwrap();
+    assert_eq!(swings.len(), 3, "the right leg's three swings");
+    for s in swings {
+        assert_eq!(s["leg"], "right");
+        let c = &s["comparisons"][0];
+        assert_eq!(c["channel"], "EMG12");
+        assert!(c["delay_s"].as_f64().unwrap() <= 0.12, "{c}");
+    }
+    // NULL and "" options are the defaults, as the CLI's.
+    let (rc, text) = call("");
+    assert_eq!(rc, 0, "{text}");
+    let (_, stdout, _) = common::cli(&["muscles", "--data", &trial, "--json"]);
+    assert_eq!(format!("{text}\n"), stdout);
+    // Bad calls: the status and a message naming what is wrong.
+    for (options, status, says) in [
+        (
+            r#"{"emg_map": "x"}"#,
+            WC_ERR_INVALID_ARGUMENT,
+            "unknown key 'emg_map'",
+        ),
+        (
+            r#"{"emg": "left.hip_flexors=EMG99"}"#,
+            WC_ERR_INVALID_ARGUMENT,
+            "'EMG99' does not exist",
+        ),
+        (
+            r#"{"max_delay_ms": 900}"#,
+            WC_ERR_INVALID_ARGUMENT,
+            "max_delay_ms 900: allowed 0 to 500 ms",
+        ),
+        (
+            r#"{"emg_band_hz": [20]}"#,
+            WC_ERR_INVALID_ARGUMENT,
+            "emg_band_hz must be [LOW, HIGH]",
+        ),
+        (
+            r#"{"envelope_hz": 30}"#,
+            WC_ERR_INVALID_ARGUMENT,
+            "envelope cutoff 30 Hz",
+        ),
+        (
+            "[1]",
+            WC_ERR_INVALID_ARGUMENT,
+            "options JSON must be an object",
+        ),
+    ] {
+        let (rc, message) = call(options);
+        assert_eq!(rc, status, "{options}: {message}");
+        assert!(
+            message.starts_with("wc_muscles_json: ") && message.contains(says),
+            "{options}: {message}"
+        );
+    }
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let (rc, message) = common::c_json_document(wc_muscles_json, Path::new(&ik), "");
+    assert_eq!(rc, WC_ERR_DATA, "{message}");
+    assert!(message.contains("no EMG channel"), "{message}");
+}

@@ -10,6 +10,7 @@ use super::error::{
     WC_ERR_INVALID_ARGUMENT, WC_ERR_NOT_FINITE, guard, status,
 };
 use crate::config::ModelConfig;
+use crate::requests::muscles::{MusclesRequest, run_muscles};
 use crate::requests::{
     FitRequest, InverseDynamicsRequest, RequestError, RequestErrorKind, fit_document,
     model_from_toml_text, run_diagnosis, run_fit, run_inverse_dynamics,
@@ -376,8 +377,58 @@ pub unsafe extern "C" fn wc_inverse_dynamics_json(
     }
 }
 
+/// A trial's EMG envelopes against the active joint torques of its swings: exactly the
+/// document of `walkcycle muscles --json` (schema walkcycle.muscles/1).
+///
+/// `data_path`: a whole trial (.c3d with EMG channels in its ANALOG group; .mot, .sto,
+/// .trc with "emg_table"). `options_json`: NULL, "" or a JSON object with any of the keys
+///   "model_toml": "..."            a model file's text (not a path)
+///   "emg": "left.hip_flexors=EMG11,..."   which channel records which muscle
+///   "emg_table": "emg.sto"         EMG from a CSV or Storage table on the trial's clock
+///   "emg_band_hz": [20, 450]       band-pass edges
+///   "envelope_hz": 6               envelope low-pass cutoff
+///   "onset_fraction": 0.25         onset/offset threshold
+///   "max_delay_ms": 150            largest electromechanical delay searched (0-500)
+///   "cutoff_hz": 6                 the kinematics' low-pass; 0: unfiltered
+///   "leg": "both"                  the swings of "left", "right" or "both" legs
+///   "grf": "walk_grf.mot"          an OpenSim trial's ground-reaction file
+///   "events": "file" | "force_plates" | "kinematics"   the gait events' source
+/// (the CLI's --model, --emg, --emg-table, --emg-band-hz, --envelope-hz,
+/// --onset-fraction, --max-delay-ms, --cutoff-hz, --leg, --grf, --events).
+///
+/// On success returns WC_OK and stores in `*json_out` a NUL-terminated UTF-8 string
+/// allocated by the library: release it with wc_string_free. On error `*json_out` is
+/// set to NULL and the message tells why: NULL data_path or json_out
+/// (WC_ERR_NULL_POINTER); a file that cannot be read, a trial without EMG, every
+/// assigned channel unusable (flat, saturated, sampled below 500 Hz) (WC_ERR_DATA);
+/// a string that is not UTF-8, options that are not a JSON object or hold an unknown
+/// key or a wrong type, a mapping naming a channel the file lacks (the message lists
+/// those it has), processing settings out of range (WC_ERR_INVALID_ARGUMENT).
+///
+/// # Safety
+/// `data_path` and `options_json` are NULL or NUL-terminated strings; `json_out` is
+/// NULL or points to a writable `char *`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn wc_muscles_json(
+    data_path: *const c_char,
+    options_json: *const c_char,
+    json_out: *mut *mut c_char,
+) -> c_int {
+    // SAFETY: the caller's contract.
+    unsafe {
+        json_call("wc_muscles_json", json_out, || {
+            let path = required_text(data_path, "data_path")?;
+            let options = optional_text(options_json, "options_json")?;
+            let req = MusclesRequest::from_json(Path::new(path), options).map_err(request_error)?;
+            let (doc, _) = run_muscles(&req).map_err(request_error)?;
+            to_c_json(&doc)
+        })
+    }
+}
+
 /// Release a string returned by wc_fit_json, wc_diagnose_json,
-/// wc_diagnose_options_json, wc_inverse_dynamics_json or wc_model_warnings_json. NULL is ignored.
+/// wc_diagnose_options_json, wc_inverse_dynamics_json, wc_muscles_json or
+/// wc_model_warnings_json. NULL is ignored.
 /// The string is invalid afterwards; release each string once, and never pass other
 /// pointers (not even from malloc).
 ///

@@ -20,7 +20,9 @@ pub use error::{
     WC_ERR_SIMULATION, WC_ERR_WALK_ENDED, WC_OK, wc_last_error_message,
 };
 pub use info::{wc_param_count, wc_param_description, wc_param_name, wc_param_unit, wc_version};
-pub use json::{wc_diagnose_json, wc_fit_json, wc_inverse_dynamics_json, wc_string_free};
+pub use json::{
+    wc_diagnose_json, wc_fit_json, wc_inverse_dynamics_json, wc_muscles_json, wc_string_free,
+};
 pub use model::{
     WcModel, wc_model_advance, wc_model_clone, wc_model_event_count, wc_model_free,
     wc_model_get_event, wc_model_get_param, wc_model_get_state, wc_model_get_step_record,

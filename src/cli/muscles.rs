@@ -92,15 +92,9 @@ pub fn request(a: &MusclesArgs) -> Result<MusclesRequest, String> {
         })?;
     req.settings.band_hz = band;
     req.settings.envelope_hz = a.envelope_hz;
-    req.settings.onset_fraction = a.onset_fraction;
-    req.search.onset_fraction = a.onset_fraction;
-    if !(a.max_delay_ms.is_finite() && (0.0..=500.0).contains(&a.max_delay_ms)) {
-        return Err(format!(
-            "--max-delay-ms {}: allowed 0 to 500 ms",
-            a.max_delay_ms
-        ));
-    }
-    req.search.max_delay_s = a.max_delay_ms / 1000.0;
+    req.set_onset_fraction(a.onset_fraction);
+    req.set_max_delay_ms(a.max_delay_ms)
+        .map_err(|e| format!("--max-delay-ms {e}"))?;
     Ok(req)
 }
 

@@ -86,27 +86,8 @@ impl InverseDynamicsRequest {
     }
 
     fn from_json_text(data: &Path, options_json: Option<&str>) -> Result<Self, String> {
-        let v: Value = match options_json {
-            Some(t) if !t.trim().is_empty() => {
-                serde_json::from_str(t).map_err(|e| format!("options JSON: {e}"))?
-            }
-            _ => json!({}),
-        };
-        let obj = v.as_object().ok_or("options JSON must be an object")?;
-        if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
-            return Err(format!(
-                "options JSON: unknown key '{k}' (known: {})",
-                KEYS.join(", ")
-            ));
-        }
-        let text = |key: &str| -> Result<Option<&str>, String> {
-            obj.get(key)
-                .map(|x| {
-                    x.as_str()
-                        .ok_or(format!("options JSON: {key} must be a string"))
-                })
-                .transpose()
-        };
+        let obj = options_object(options_json, KEYS)?;
+        let text = |key: &str| string_option(&obj, key);
         let model = match text("model_toml")? {
             Some(t) => model_from_toml_text(t).map_err(|e| e.message)?,
             None => ModelConfig::default(),
@@ -118,16 +99,11 @@ impl InverseDynamicsRequest {
                 .and_then(|a| a.iter().map(|x| x.as_str().map(String::from)).collect())
                 .ok_or("options JSON: added_mass must be an array of strings")?;
         }
-        if let Some(c) = obj.get("cutoff_hz") {
-            let hz = c
-                .as_f64()
-                .ok_or("options JSON: cutoff_hz must be a number of Hz")?;
-            r.cutoff_hz = cutoff(hz).map_err(|e| format!("options JSON: cutoff_hz: {e}"))?;
+        if let Some(c) = cutoff_option(&obj)? {
+            r.cutoff_hz = c;
         }
-        if let Some(leg) = text("leg")? {
-            r.legs = parse_legs(leg).ok_or_else(|| {
-                format!("options JSON: leg: '{leg}': expected left, right or both")
-            })?;
+        if let Some(legs) = legs_option(&obj)? {
+            r.legs = legs;
         }
         if let Some(n) = obj.get("swing") {
             r.swing = Some(
@@ -142,14 +118,85 @@ impl InverseDynamicsRequest {
                 .as_bool()
                 .ok_or("options JSON: accept_implausible must be true or false")?;
         }
-        r.trial.grf = text("grf")?.map(PathBuf::from);
         r.opensim_id = text("opensim_id")?.map(PathBuf::from);
-        r.trial.events = text("events")?
-            .map(EventSource::parse)
-            .transpose()
-            .map_err(|e| format!("options JSON: events: {e}"))?;
+        trial_options(&obj, &mut r.trial)?;
         Ok(r)
     }
+}
+
+/// The options object of a C ABI call (NULL or blank: none), every key one of `keys`.
+pub(super) fn options_object(
+    options_json: Option<&str>,
+    keys: &[&str],
+) -> Result<serde_json::Map<String, Value>, String> {
+    let v: Value = match options_json {
+        Some(t) if !t.trim().is_empty() => {
+            serde_json::from_str(t).map_err(|e| format!("options JSON: {e}"))?
+        }
+        _ => json!({}),
+    };
+    let Value::Object(obj) = v else {
+        return Err("options JSON must be an object".into());
+    };
+    if let Some(k) = obj.keys().find(|k| !keys.contains(&k.as_str())) {
+        return Err(format!(
+            "options JSON: unknown key '{k}' (known: {})",
+            keys.join(", ")
+        ));
+    }
+    Ok(obj)
+}
+
+/// The string option `key`, if given.
+pub(super) fn string_option<'a>(
+    obj: &'a serde_json::Map<String, Value>,
+    key: &str,
+) -> Result<Option<&'a str>, String> {
+    obj.get(key)
+        .map(|x| {
+            x.as_str()
+                .ok_or(format!("options JSON: {key} must be a string"))
+        })
+        .transpose()
+}
+
+/// `cutoff_hz` (0: unfiltered), if given.
+pub(super) fn cutoff_option(
+    obj: &serde_json::Map<String, Value>,
+) -> Result<Option<Option<f64>>, String> {
+    obj.get("cutoff_hz")
+        .map(|c| {
+            let hz = c
+                .as_f64()
+                .ok_or("options JSON: cutoff_hz must be a number of Hz")?;
+            cutoff(hz).map_err(|e| format!("options JSON: cutoff_hz: {e}"))
+        })
+        .transpose()
+}
+
+/// `leg` (`left`, `right`, `both`), if given.
+pub(super) fn legs_option(
+    obj: &serde_json::Map<String, Value>,
+) -> Result<Option<Vec<Leg>>, String> {
+    string_option(obj, "leg")?
+        .map(|leg| {
+            parse_legs(leg)
+                .ok_or_else(|| format!("options JSON: leg: '{leg}': expected left, right or both"))
+        })
+        .transpose()
+}
+
+/// A trial's `grf` and `events` options into `trial`.
+pub(super) fn trial_options(
+    obj: &serde_json::Map<String, Value>,
+    trial: &mut TrialOptions,
+) -> Result<(), String> {
+    trial.grf = string_option(obj, "grf")?.map(PathBuf::from);
+    trial.events = string_option(obj, "events")?
+        .map(EventSource::parse)
+        .transpose()
+        .map_err(|e| format!("options JSON: events: {e}"))?;
+    Ok(())
 }
 
 /// A low-pass cutoff that is neither 0 (no filter) nor a positive frequency.

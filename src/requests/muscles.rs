@@ -3,8 +3,11 @@
 //! against the active torque of each joint action its muscle produces — the document
 //! `walkcycle muscles --json` prints (schema walkcycle.muscles/1, docs/muscles.schema.json).
 
-use super::RequestError;
-use super::inverse::{inverse_error, one_swing};
+use super::inverse::{
+    cutoff_option, inverse_error, legs_option, one_swing, options_object, string_option,
+    trial_options,
+};
+use super::{RequestError, model_from_toml_text};
 use crate::config::ModelConfig;
 use crate::data::emg::{
     AnalogChannel, Assignment, EmgMapError, Unused, assign, parse_emg_map, read_emg_table,
@@ -19,7 +22,7 @@ use crate::model::walker::Leg;
 use crate::signal::emg::{EmgSettings, Envelope, envelope};
 use serde::Serialize;
 use serde_json::{Value, json};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Muscles against torques: the model, the trial, its EMG, the processing.
 #[derive(Debug, Clone)]
@@ -54,7 +57,94 @@ impl MusclesRequest {
             trial: TrialOptions::default(),
         }
     }
+
+    /// A request from a JSON object of options (the C ABI's `options_json`; NULL or
+    /// blank for the defaults), the flags of `walkcycle muscles`:
+    /// `{"model_toml": "...", "emg": "left.hip_flexors=EMG11,...", "emg_table": "emg.sto",
+    ///   "emg_band_hz": [20, 450], "envelope_hz": 6, "onset_fraction": 0.25,
+    ///   "max_delay_ms": 150, "cutoff_hz": 6, "leg": "left"|"right"|"both",
+    ///   "grf": "walk_grf.mot", "events": "file"|"force_plates"|"kinematics"}`.
+    pub fn from_json(data: &Path, options_json: Option<&str>) -> Result<Self, RequestError> {
+        Self::from_json_text(data, options_json).map_err(RequestError::invalid)
+    }
+
+    fn from_json_text(data: &Path, options_json: Option<&str>) -> Result<Self, String> {
+        let obj = options_object(options_json, KEYS)?;
+        let text = |key: &str| string_option(&obj, key);
+        let number = |key: &str| -> Result<Option<f64>, String> {
+            obj.get(key)
+                .map(|x| {
+                    x.as_f64()
+                        .ok_or(format!("options JSON: {key} must be a number"))
+                })
+                .transpose()
+        };
+        let model = match text("model_toml")? {
+            Some(t) => model_from_toml_text(t).map_err(|e| e.message)?,
+            None => ModelConfig::default(),
+        };
+        let mut r = Self::new(model, data.to_path_buf());
+        r.emg_map = text("emg")?.map(String::from);
+        r.emg_table = text("emg_table")?.map(PathBuf::from);
+        if let Some(b) = obj.get("emg_band_hz") {
+            let band: Option<Vec<f64>> = b
+                .as_array()
+                .and_then(|a| a.iter().map(Value::as_f64).collect());
+            r.settings.band_hz = match band.as_deref() {
+                Some(&[lo, hi]) => [lo, hi],
+                _ => return Err("options JSON: emg_band_hz must be [LOW, HIGH] in Hz".into()),
+            };
+        }
+        if let Some(hz) = number("envelope_hz")? {
+            r.settings.envelope_hz = hz;
+        }
+        if let Some(f) = number("onset_fraction")? {
+            r.set_onset_fraction(f);
+        }
+        if let Some(ms) = number("max_delay_ms")? {
+            r.set_max_delay_ms(ms)
+                .map_err(|e| format!("options JSON: max_delay_ms {e}"))?;
+        }
+        if let Some(c) = cutoff_option(&obj)? {
+            r.cutoff_hz = c;
+        }
+        if let Some(legs) = legs_option(&obj)? {
+            r.legs = legs;
+        }
+        trial_options(&obj, &mut r.trial)?;
+        Ok(r)
+    }
+
+    /// The onset threshold of envelopes and torques alike.
+    pub fn set_onset_fraction(&mut self, fraction: f64) {
+        self.settings.onset_fraction = fraction;
+        self.search.onset_fraction = fraction;
+    }
+
+    /// The largest electromechanical delay searched, 0-500 ms.
+    pub fn set_max_delay_ms(&mut self, ms: f64) -> Result<(), String> {
+        if !(ms.is_finite() && (0.0..=500.0).contains(&ms)) {
+            return Err(format!("{ms}: allowed 0 to 500 ms"));
+        }
+        self.search.max_delay_s = ms / 1000.0;
+        Ok(())
+    }
 }
+
+/// The keys `wc_muscles_json`'s options may hold.
+const KEYS: &[&str] = &[
+    "model_toml",
+    "emg",
+    "emg_table",
+    "emg_band_hz",
+    "envelope_hz",
+    "onset_fraction",
+    "max_delay_ms",
+    "cutoff_hz",
+    "leg",
+    "grf",
+    "events",
+];
 
 /// A channel that was assigned but cannot be used (flat, saturated, too slow).
 #[derive(Debug, Clone, PartialEq, Serialize)]
