@@ -433,3 +433,40 @@ fn the_c_abi_gives_the_cli_s_document_and_refuses_bad_calls_by_status() {
     assert_eq!(rc, WC_ERR_DATA, "{message}");
     assert!(message.contains("no EMG channel"), "{message}");
 }
+
+#[test]
+fn inverse_dynamics_of_a_trial_with_emg_carries_the_muscles_comparison() {
+    use walkcycle::config::ModelConfig;
+    use walkcycle::requests::inverse::{InverseDynamicsRequest, run_inverse_dynamics};
+    use walkcycle::requests::muscles::{MusclesRequest, run_muscles};
+    let trial = PathBuf::from(vicon());
+    let (id, swings) = run_inverse_dynamics(&InverseDynamicsRequest::new(
+        ModelConfig::default(),
+        trial.clone(),
+    ))
+    .unwrap();
+    let (_, muscles) = run_muscles(&MusclesRequest::new(ModelConfig::default(), trial)).unwrap();
+    assert_eq!(id["data"]["emg"]["channels"].as_array().unwrap().len(), 12);
+    assert_eq!(swings.len(), muscles.swings.len());
+    for (s, m) in swings.iter().zip(&muscles.swings) {
+        // The same swing, the same torques, the same envelopes: the same comparisons.
+        assert_eq!(s.number, Some(m.number));
+        let c = &s.muscles.as_ref().expect("the trial has EMG").comparisons;
+        assert_eq!(c, &m.comparisons, "swing {}", m.number);
+        let hip = c
+            .iter()
+            .find(|c| c.joint == "hip" && c.direction == "flexion")
+            .unwrap();
+        assert!(hip.result.r > 0.6, "swing {}: {hip:?}", m.number);
+    }
+    // A trial without EMG has no such section.
+    let ik = PathBuf::from(repo("data/opensim/subject01/subject01_walk_IK.mot"));
+    let mut r = InverseDynamicsRequest::new(ModelConfig::default(), ik);
+    r.trial.grf = Some(PathBuf::from(repo(
+        "data/opensim/subject01/subject01_walk_grf.mot",
+    )));
+    let (doc, swings) = run_inverse_dynamics(&r).unwrap();
+    assert!(doc["data"].get("emg").is_none());
+    assert!(swings.iter().all(|s| s.muscles.is_none()));
+    assert!(doc["swings"][0].get("muscles").is_none());
+}

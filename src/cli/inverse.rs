@@ -277,6 +277,19 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>, body: &BodyMass) -> 
                 );
             }
         }
+        for c in swing.muscles.iter().flat_map(|m| &m.comparisons) {
+            let _ = writeln!(
+                o,
+                "EMG {} ({}) against the active {} {} torque: r {:.2} at {:.0} ms (r at 0 ms {:.2})",
+                c.channel,
+                c.muscle,
+                c.joint,
+                c.direction,
+                c.result.r,
+                c.result.delay_s * 1000.0,
+                c.result.r_at_zero_delay
+            );
+        }
         if let Some(r) = &swing.opensim {
             for (name, g) in [("hip", &r.hip), ("knee", &r.knee)] {
                 let _ = writeln!(

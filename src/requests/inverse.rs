@@ -2,20 +2,24 @@
 //! answered with the document `walkcycle inverse-dynamics --json` prints and
 //! `wc_inverse_dynamics_json` returns (schema walkcycle.inverse_dynamics/1).
 
+use super::muscles::{SwingMuscles, labelled_envelopes, swing_comparisons};
 use super::{RequestError, RequestErrorKind, model_from_toml_text, parse_added_mass};
 use crate::config::ModelConfig;
+use crate::data::emg::Assignment;
 use crate::data::events::EventSource;
 use crate::data::swings::{complete_swings, swing_measurement};
 use crate::data::{
     Measurement, PlausibilityWarning, Rules, TrialOptions, is_trial_path, plausibility,
     read_measurement_csv, read_swings,
 };
+use crate::inverse::muscles::DelaySearch;
 use crate::inverse::opensim_id::{OpenSimAgreement, read_opensim_id};
 use crate::inverse::reference::{ReferenceAgreement, compare};
 use crate::inverse::screen::trusted_samples;
 use crate::inverse::{InverseError, Kinematics, ModelUnderTest, SwingTorques, swing_torques};
 use crate::model::walker::Leg;
 use crate::signal::Butterworth2;
+use crate::signal::emg::EmgSettings;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -238,6 +242,9 @@ pub struct InverseSwing {
     pub reference: Option<ReferenceAgreement>,
     /// Against the OpenSim inverse-dynamics result the request named.
     pub opensim: Option<OpenSimAgreement>,
+    /// Of a trial with EMG channels that name muscles: each envelope against the
+    /// active torque of the actions its muscle produces (as `walkcycle muscles`).
+    pub muscles: Option<SwingMuscles>,
     /// What the plausibility rules found in its data and let through
     /// (`accept_implausible`).
     pub warnings: Vec<PlausibilityWarning>,
@@ -361,6 +368,7 @@ pub fn run_inverse_dynamics(
             trusted,
             reference: None,
             opensim: None,
+            muscles: None,
             warnings,
         };
         (source, vec![swing], Vec::new())
@@ -375,6 +383,9 @@ pub fn run_inverse_dynamics(
             }
             if let Some(r) = &s.opensim {
                 v["opensim_id"] = json!(r);
+            }
+            if let Some(m) = &s.muscles {
+                v["muscles"] = json!(m);
             }
             v["warnings"] = json!(s.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>());
             v
@@ -426,6 +437,9 @@ fn trial_swings(
         .map(|p| read_opensim_id(p, &cut.trial.time_s, cut.trial.rate_hz))
         .transpose()
         .map_err(|e| RequestError::option("opensim_id", e))?;
+    // EMG channels the trial names muscles by: each swing's muscles against its torques.
+    let (envelopes, emg_problems) = labelled_envelopes(&cut.trial.analog);
+    let search = DelaySearch::default();
     let mut out = Vec::new();
     let mut refused = Vec::new();
     for s in chosen {
@@ -455,12 +469,21 @@ fn trial_swings(
         let opensim = opensim
             .as_ref()
             .map(|o| o.compare(&torques, &trusted, s.first_sample));
+        let muscles = (!envelopes.is_empty()).then(|| {
+            let (comparisons, problems) =
+                swing_comparisons(&torques, &trusted, &envelopes, &search);
+            SwingMuscles {
+                comparisons,
+                problems,
+            }
+        });
         out.push(InverseSwing {
             number: Some(s.number),
             torques,
             trusted,
             reference,
             opensim,
+            muscles,
             warnings,
         });
     }
@@ -471,7 +494,7 @@ fn trial_swings(
         ));
     }
     let t = &cut.trial;
-    let source = json!({
+    let mut source = json!({
         "path": t.path,
         "format": t.format,
         "rate_hz": t.rate_hz,
@@ -480,6 +503,16 @@ fn trial_swings(
         "events_from": cut.events.source,
         "subject": t.subject,
     });
+    if !envelopes.is_empty() || !emg_problems.is_empty() {
+        let channels: Vec<&Assignment> = envelopes.iter().map(|(a, _)| a).collect();
+        source["emg"] = json!({
+            "channels": channels,
+            "problems": emg_problems,
+            "processing": EmgSettings::default(),
+            "max_delay_s": search.max_delay_s,
+            "torque": "inverse-dynamics remainder, signed positive in the action's direction (as walkcycle muscles)",
+        });
+    }
     Ok((source, out, refused))
 }
 

@@ -166,6 +166,15 @@ pub struct SwingComparison {
     pub action: Action,
 }
 
+/// One swing's comparisons as another output adds them (inverse dynamics of a trial
+/// with EMG).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SwingMuscles {
+    pub comparisons: Vec<SwingComparison>,
+    /// Comparisons that could not be made (a channel shorter than the swing).
+    pub problems: Vec<ChannelProblem>,
+}
+
 /// One swing's comparisons, with what the report pages draw.
 #[derive(Debug, Clone)]
 pub struct MuscleSwing {
@@ -228,17 +237,7 @@ pub fn run_muscles(req: &MusclesRequest) -> Result<(Value, MusclesOutcome), Requ
                 .join(", ")
         )));
     }
-    let mut envelopes = Vec::new();
-    let mut problems = Vec::new();
-    for a in &assignments {
-        match envelope(&channels[a.index], &req.settings) {
-            Ok(e) => envelopes.push((a.clone(), e)),
-            Err(e) => problems.push(ChannelProblem {
-                channel: a.channel.clone(),
-                message: e.to_string(),
-            }),
-        }
-    }
+    let (envelopes, problems) = processed(channels, &assignments, &req.settings);
     if envelopes.is_empty() {
         let all: Vec<String> = problems.iter().map(|p| p.message.clone()).collect();
         return Err(RequestError::data(all.join("; ")));
@@ -253,35 +252,8 @@ pub fn run_muscles(req: &MusclesRequest) -> Result<(Value, MusclesOutcome), Requ
     for s in chosen {
         let m = swing_measurement(&cut.trial, s).map_err(RequestError::data)?;
         let (torques, trusted) = one_swing(&m, &model, req.cutoff_hz, s.leg)?;
-        let span = [torques.toe_off_s, torques.heel_strike_s];
-        let mut comparisons = Vec::new();
-        let mut swing_problems = Vec::new();
-        for (a, env) in envelopes.iter().filter(|(a, _)| a.leg == s.leg) {
-            for action in actions_of(a.muscle) {
-                let sign = action.sign();
-                let directed: Vec<f64> = torques
-                    .remainder_nm
-                    .joint(action.joint())
-                    .iter()
-                    .map(|v| sign * v)
-                    .collect();
-                match compare(&torques.time_s, &directed, &trusted, span, env, &req.search) {
-                    Ok(result) => comparisons.push(SwingComparison {
-                        joint: action.joint_name(),
-                        direction: action.direction(),
-                        muscle: a.muscle,
-                        channel: a.channel.clone(),
-                        result,
-                        action,
-                    }),
-                    Err(e) => swing_problems.push(ChannelProblem {
-                        channel: a.channel.clone(),
-                        message: e.to_string(),
-                    }),
-                }
-            }
-        }
-        swing_problems.dedup();
+        let (comparisons, swing_problems) =
+            swing_comparisons(&torques, &trusted, &envelopes, &req.search);
         swings.push(MuscleSwing {
             number: s.number,
             torques,
@@ -328,6 +300,80 @@ pub fn run_muscles(req: &MusclesRequest) -> Result<(Value, MusclesOutcome), Requ
             problems,
         },
     ))
+}
+
+/// One swing's comparisons: each envelope of the swing's leg against the active torque
+/// (the inverse-dynamics remainder, signed positive in the action's direction) of each
+/// action its muscle produces; and the comparisons that could not be made.
+pub fn swing_comparisons(
+    torques: &SwingTorques,
+    trusted: &[bool],
+    envelopes: &[(Assignment, Envelope)],
+    search: &DelaySearch,
+) -> (Vec<SwingComparison>, Vec<ChannelProblem>) {
+    let span = [torques.toe_off_s, torques.heel_strike_s];
+    let mut comparisons = Vec::new();
+    let mut problems = Vec::new();
+    for (a, env) in envelopes.iter().filter(|(a, _)| a.leg == torques.leg) {
+        for action in actions_of(a.muscle) {
+            let sign = action.sign();
+            let directed: Vec<f64> = torques
+                .remainder_nm
+                .joint(action.joint())
+                .iter()
+                .map(|v| sign * v)
+                .collect();
+            match compare(&torques.time_s, &directed, trusted, span, env, search) {
+                Ok(result) => comparisons.push(SwingComparison {
+                    joint: action.joint_name(),
+                    direction: action.direction(),
+                    muscle: a.muscle,
+                    channel: a.channel.clone(),
+                    result,
+                    action,
+                }),
+                Err(e) => problems.push(ChannelProblem {
+                    channel: a.channel.clone(),
+                    message: e.to_string(),
+                }),
+            }
+        }
+    }
+    problems.dedup();
+    (comparisons, problems)
+}
+
+/// The envelopes of the channels of `channels` that name a muscle by their labels and
+/// descriptions, processed with the default settings, for outputs that add the
+/// comparison when a trial has EMG (inverse dynamics): empty when none does; the
+/// channels that name a muscle but cannot be processed as problems.
+pub fn labelled_envelopes(
+    channels: &[AnalogChannel],
+) -> (Vec<(Assignment, Envelope)>, Vec<ChannelProblem>) {
+    let Ok((assignments, _)) = assign(channels, None) else {
+        return (Vec::new(), Vec::new());
+    };
+    processed(channels, &assignments, &EmgSettings::default())
+}
+
+/// Each assigned channel's envelope, or why it cannot be processed.
+fn processed(
+    channels: &[AnalogChannel],
+    assignments: &[Assignment],
+    settings: &EmgSettings,
+) -> (Vec<(Assignment, Envelope)>, Vec<ChannelProblem>) {
+    let mut envelopes = Vec::new();
+    let mut problems = Vec::new();
+    for a in assignments {
+        match envelope(&channels[a.index], settings) {
+            Ok(e) => envelopes.push((a.clone(), e)),
+            Err(e) => problems.push(ChannelProblem {
+                channel: a.channel.clone(),
+                message: e.to_string(),
+            }),
+        }
+    }
+    (envelopes, problems)
 }
 
 #[allow(clippy::too_many_arguments)]
