@@ -441,7 +441,7 @@ fn the_stance_ankle_torque_is_labelled_and_torques_are_given_per_kilogram() {
         "0",
     ]);
     assert_eq!(code, 2);
-    assert!(err.contains("--body-mass-kg 0"), "{err}");
+    assert!(err.contains("--body-mass-kg: 0 kg (given)"), "{err}");
 }
 
 #[test]
@@ -590,4 +590,281 @@ fn a_cycle_without_events_gives_one_complete_swing_per_leg_from_the_leg_angles()
             "{leg} toe-off at {off} of the cycle"
         );
     }
+}
+
+/// Every `points="..."` of the SVG's polylines drawn in `stroke` (`#RRGGBB`), in pixels.
+fn polylines(svg: &str, stroke: &str) -> Vec<Vec<(f64, f64)>> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|p| p.contains(&format!("stroke=\"{stroke}\"")))
+        .filter_map(|p| p.split("points=\"").nth(1)?.split('"').next())
+        .map(|pts| {
+            pts.split_whitespace()
+                .filter_map(|xy| {
+                    let (x, y) = xy.split_once(',')?;
+                    Some((x.parse().ok()?, y.parse().ok()?))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_inverse_page_draws_plugin_gaits_moments_and_the_measured_events() {
+    let dir = scratch("inverse-plugin-gait");
+    let c3d = repo("data/c3d/Vicon_analysis.c3d");
+    let (code, _, err) = cli(&[
+        "inverse-dynamics",
+        "--data",
+        &c3d,
+        "--report",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(
+        html.contains("Plug-in Gait (the file's moments"),
+        "legend: {html}"
+    );
+    assert!(html.contains("the model's total mass"), "the mass's source");
+    let mut pages = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if !path.to_string_lossy().contains("torque-swing-") {
+            continue;
+        }
+        pages += 1;
+        let svg = std::fs::read_to_string(&path).unwrap();
+        // Plug-in Gait's hip and knee, each a curve over most of the swing.
+        let theirs = polylines(&svg, "#28963C");
+        assert_eq!(theirs.len(), 2, "{path:?}: hip and knee");
+        assert!(theirs.iter().all(|l| l.len() >= 20), "{path:?}");
+        for text in ["% of swing", "toe-off", "heel strike"] {
+            assert!(svg.contains(text), "{path:?}: {text}");
+        }
+    }
+    assert_eq!(pages, 5, "the sample's five complete swings");
+}
+
+#[test]
+fn the_plain_diagnosis_page_has_stick_figures_standing_on_the_floor() {
+    let dir = scratch("plain-sticks");
+    let (code, _, err) = cli(&[
+        "diagnose",
+        "--data",
+        &repo("data/thesis/trial02.csv"),
+        "--report",
+        &dir.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(html.contains("<img src=\"stick_figures.svg\""), "{html}");
+    assert!(html.contains("a foot turns at the ankle to stay on the floor"));
+    let svg = std::fs::read_to_string(dir.join("stick_figures.svg")).unwrap();
+    // The floor line of each of the five instants, and every stroke of the figures
+    // (measured black, model blue: legs, feet, trunk) on or above it (SVG y grows down).
+    let floors = polylines(&svg, "#A0A0A0");
+    assert_eq!(floors.len(), 5, "{svg}");
+    let floor_y = floors[0][0].1;
+    assert!(floors.iter().flatten().all(|p| (p.1 - floor_y).abs() < 0.5));
+    for color in ["#000000", "#1E64C8"] {
+        let strokes = polylines(&svg, color);
+        // Per instant: stance leg, thigh and shank, trunk, two feet.
+        assert_eq!(strokes.len(), 5 * 5, "{color}");
+        let lowest = strokes
+            .iter()
+            .flatten()
+            .map(|p| p.1)
+            .fold(f64::MIN, f64::max);
+        assert!(
+            lowest <= floor_y + 0.5,
+            "{color}: {lowest} below the floor {floor_y}"
+        );
+        // The feet lie on the floor somewhere (the stance foot always does).
+        assert!(
+            (lowest - floor_y).abs() < 0.5,
+            "{color}: {lowest} vs {floor_y}"
+        );
+    }
+    // Trial 2 is unexplained: the torque profiles say how line and dots agree, and why
+    // they need not.
+    assert!(
+        html.contains("Line and dots answer different questions"),
+        "{html}"
+    );
+    for joint in ["hip_torque_profile", "knee_torque_profile"] {
+        let said = html
+            .split(&format!("{joint}: line against dots over "))
+            .nth(1)
+            .unwrap_or_else(|| panic!("{joint}: no agreement in {html}"));
+        let samples: usize = said.split(' ').next().unwrap().parse().unwrap();
+        let r: f64 = said
+            .split("correlation ")
+            .nth(1)
+            .and_then(|x| x.split(',').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap();
+        assert!(
+            samples >= 10 && (-1.0..=1.0).contains(&r),
+            "{joint}: {samples}, {r}"
+        );
+    }
+    // The model and data charts mark the measured events and give % of the swing.
+    let fit = std::fs::read_to_string(dir.join("fit.svg")).unwrap();
+    for text in ["% of swing", "toe-off", "heel strike"] {
+        assert!(fit.contains(text), "fit.svg: {text}");
+    }
+}
+
+#[test]
+fn a_c3d_with_another_marker_set_is_told_to_name_its_markers() {
+    let c3d = repo("tests/data/c3d/pc_int.c3d");
+    let (code, _, err) = cli(&["swings", "--data", &c3d]);
+    assert_eq!(code, 2, "{err}");
+    for needle in [
+        "pc_int.c3d",
+        "not a Plug-in Gait marker set",
+        "missing markers LASI, RASI, SACR",
+        "the file has: RFT1",
+        "--markers KEY=MARKER",
+    ] {
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
+}
+
+/// The Vicon sample with `PROCESSING:Bodymass` = `kg` added to its parameter section.
+fn vicon_with_body_mass(dir: &std::path::Path, kg: f32) -> String {
+    let mut b = std::fs::read(repo("data/c3d/Vicon_analysis.c3d")).unwrap();
+    let start = (b[0] as usize - 1) * 512;
+    assert_eq!(b[start + 3], 84, "an Intel file");
+    let end = start + b[start + 2] as usize * 512;
+    // Walk the records to the terminator (a zero name length).
+    let mut at = start + 4;
+    let mut last_group = 0i8;
+    while b[at] != 0 && b[at + 1] != 0 {
+        let name_len = (b[at] as i8).unsigned_abs() as usize;
+        let id = b[at + 1] as i8;
+        last_group = last_group.max(-id);
+        let offset_at = at + 2 + name_len;
+        let next = i16::from_le_bytes([b[offset_at], b[offset_at + 1]]);
+        assert!(next > 0);
+        at = offset_at + next as usize;
+    }
+    let id = last_group + 1;
+    let mut records = vec![10u8, (-id) as u8];
+    records.extend(b"PROCESSING");
+    records.extend(3i16.to_le_bytes()); // the offset, a 0-length description
+    records.push(0);
+    records.extend([8u8, id as u8]);
+    records.extend(b"BODYMASS");
+    records.extend(9i16.to_le_bytes()); // offset, type, 0 dims, 4 bytes, description
+    records.extend([4u8, 0]);
+    records.extend(kg.to_le_bytes());
+    records.extend([0u8, 0, 0]); // no description; the terminator
+    assert!(at + records.len() < end, "room in the parameter section");
+    b[at..at + records.len()].copy_from_slice(&records);
+    let path = dir.join(format!("vicon-{kg}kg.c3d"));
+    std::fs::write(&path, b).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn the_body_mass_comes_from_the_file_unless_given_and_must_be_human() {
+    let dir = scratch("body-mass");
+    let with = vicon_with_body_mass(&dir, 61.5);
+    let doc = json(&["inverse-dynamics", "--data", &with, "--json"]);
+    assert_eq!(doc["body_mass"]["kg"], 61.5, "{}", doc["body_mass"]);
+    assert_eq!(doc["body_mass"]["source"]["from"], "file");
+    assert_eq!(
+        doc["body_mass"]["source"]["parameter"],
+        "PROCESSING:Bodymass"
+    );
+    // Plug-in Gait's per-kilogram moments are scaled by that mass: the amplitude ratio
+    // (ours over theirs × mass) moves by 70 / 61.5 against the model's 70 kg.
+    let default = json(&[
+        "inverse-dynamics",
+        "--data",
+        &repo("data/c3d/Vicon_analysis.c3d"),
+        "--json",
+    ]);
+    assert_eq!(default["body_mass"]["source"]["from"], "model");
+    let ratio = |d: &Value| {
+        d["swings"][0]["plugin_gait"]["hip"]["amplitude_ratio"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(doc["swings"][0]["plugin_gait"]["body_mass_kg"], 61.5);
+    assert!((ratio(&doc) * 61.5 - ratio(&default) * 70.0).abs() < 1e-9 * ratio(&default) * 70.0);
+    let (code, text, err) = cli(&["inverse-dynamics", "--data", &with]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        text.contains("body mass of 61.5 kg (from ")
+            && text.contains("PROCESSING:Bodymass; --body-mass-kg overrides it)"),
+        "{text}"
+    );
+    // --body-mass-kg overrides the file.
+    let given = json(&[
+        "inverse-dynamics",
+        "--data",
+        &with,
+        "--json",
+        "--body-mass-kg",
+        "80",
+    ]);
+    assert_eq!(given["body_mass"]["kg"], 80.0);
+    assert_eq!(given["body_mass"]["source"]["from"], "given");
+    // A file's mass no human has is refused, naming where it came from and the way out.
+    let heavy = vicon_with_body_mass(&dir, 2000.0);
+    let (code, _, err) = cli(&["inverse-dynamics", "--data", &heavy]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--body-mass-kg: 2000 kg (from ")
+            && err.contains("PROCESSING:Bodymass) is not a human body mass: allowed 10-300 kg"),
+        "{err}"
+    );
+    let (code, _, err) = cli(&["inverse-dynamics", "--data", &heavy, "--body-mass-kg", "75"]);
+    assert_eq!(code, 0, "{err}");
+    // The request layer checks it for every boundary (the C ABI's and Python's JSON too).
+    use walkcycle::requests::{InverseDynamicsRequest, RequestErrorKind, run_inverse_dynamics};
+    let csv = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/thesis/trial02.csv");
+    for (options, ok) in [
+        (r#"{"body_mass_kg": 5}"#, false),
+        (r#"{"body_mass_kg": 65}"#, true),
+    ] {
+        let req = InverseDynamicsRequest::from_json(&csv, Some(options)).unwrap();
+        match run_inverse_dynamics(&req) {
+            Ok((doc, _)) => assert!(ok && doc["body_mass"]["kg"] == 65.0, "{options}"),
+            Err(e) => {
+                assert!(!ok, "{options}: {e}");
+                assert_eq!(
+                    (e.kind, e.option),
+                    (RequestErrorKind::Option, Some("body_mass_kg"))
+                );
+                assert!(e.to_string().contains("body_mass_kg: 5 kg (given)"), "{e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_cycles_events_by_hand_are_held_against_its_motion() {
+    // Toe-off and heel strike swapped: "swings" that are the right leg's stance phase.
+    let doc = json(&[
+        "swings",
+        "--data",
+        &repo(NORMAL),
+        "--cycle-s",
+        "1.1",
+        "--events-at",
+        "right.toe_off=100,right.heel_strike=62,left.toe_off=12,left.heel_strike=50",
+        "--json",
+    ]);
+    let swings = doc["swings"].as_array().unwrap();
+    let right = swings.iter().find(|s| s["leg"] == "right").unwrap();
+    assert_eq!(right["complete"], false, "{right}");
+    let text = right.to_string();
+    assert!(text.contains("leg_not_forward"), "{text}");
+    // The left leg's events are right: its swing stays.
+    let left = swings.iter().find(|s| s["leg"] == "left").unwrap();
+    assert_eq!(left["complete"], true, "{left}");
 }

@@ -333,11 +333,7 @@ fn compare_with_plugin_gait(
             joint(&r.knee)
         );
     }
-    report::write_inverse_dynamics(
-        &report_dir.join("inverse"),
-        &default_walker,
-        crate::model::Params::default().total_mass_kg,
-    )?;
+    report::write_inverse_dynamics(&report_dir.join("inverse"), &default_walker)?;
     // The same on the subject's walker, point masses against realistic segments.
     let subject = read_swings(path, &TrialOptions::default())
         .map_err(|e| e.to_string())?

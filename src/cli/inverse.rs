@@ -2,6 +2,7 @@
 
 use super::args::ModelArgs;
 use super::swings::TrialArgs;
+use crate::data::body_mass::BodyMassSource;
 use crate::data::is_trial_path;
 use crate::data::opensim::leg_name;
 use crate::inverse::{JointSeries, SwingTorques};
@@ -29,7 +30,7 @@ use std::path::PathBuf;
     (as on data the model made), the record is not cut there and the knee's torque after \
     the lock stays in the remainder. A C3D file's Plug-in Gait moments (internal, \
     extension positive, N m/kg) are compared with the net hip and knee torques after the \
-    sign change, times the model's body mass, as stored and low-passed by the angles' own \
+    sign change, times the body mass (--body-mass-kg, else the file's, else the model's), as stored and low-passed by the angles' own \
     filter. A trial's swing is filtered together with up to 1 s of the trial on each side, \
     so its ends need no padding. Scale the walker to the subject (the --param L=... \
     --param L1_frac=... that `walkcycle swings` prints for a trial from joint centres) before \
@@ -48,8 +49,9 @@ pub struct InverseArgs {
     /// the angles unfiltered (noise-free data only).
     #[arg(long = "cutoff-hz", default_value_t = crate::inverse::DEFAULT_CUTOFF_HZ, value_name = "F")]
     pub cutoff_hz: f64,
-    /// The subject's body mass (kg) that the text's N m/kg divide by; default: the
-    /// model's total mass (`--param total_mass_kg=...`).
+    /// The subject's body mass (kg, 10-300) that N m/kg divide by and Plug-in Gait's
+    /// per-kilogram moments multiply by; default: the file's (a C3D file's
+    /// PROCESSING:Bodymass), else the model's total mass (`--param total_mass_kg=...`).
     #[arg(long = "body-mass-kg", value_name = "KG")]
     pub body_mass_kg: Option<f64>,
     /// Known added point masses, as for `walkcycle fit`.
@@ -96,21 +98,7 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
     }
     req.added_mass = a.added_mass.clone();
     req.accept_implausible = a.accept_implausible;
-    let body = match a.body_mass_kg {
-        Some(m) if m.is_finite() && (10.0..=300.0).contains(&m) => BodyMass {
-            kg: m,
-            source: "--body-mass-kg",
-        },
-        Some(m) => {
-            return Err(format!(
-                "--body-mass-kg {m}: expected a body mass of 10-300 kg"
-            ));
-        }
-        None => BodyMass {
-            kg: req.model.params.total_mass_kg,
-            source: "the model's total mass; give the subject's with --body-mass-kg",
-        },
-    };
+    req.body_mass_kg = a.body_mass_kg;
     let (doc, swings) = run_inverse_dynamics(&req).map_err(|e| e.flag_text())?;
     if let Some(path) = &a.out {
         let torques: Vec<SwingTorques> = swings.iter().map(|s| s.torques.clone()).collect();
@@ -118,12 +106,12 @@ pub fn run(a: &InverseArgs) -> Result<(), String> {
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     if let Some(dir) = &a.report {
-        super::report::write_inverse_dynamics(dir, &swings, body.kg)?;
+        super::report::write_inverse_dynamics(dir, &swings)?;
     }
     if a.json {
         super::print_json(&doc)
     } else {
-        print!("{}", summary(&swings, req.cutoff_hz, &body));
+        print!("{}", summary(&swings, req.cutoff_hz));
         for r in doc["refused_swings"].as_array().into_iter().flatten() {
             println!(
                 "swing {} refused: {}",
@@ -176,12 +164,6 @@ pub fn torques_csv(swings: &[SwingTorques]) -> String {
     o
 }
 
-/// The mass the text normalises torques by, and where it came from.
-struct BodyMass {
-    kg: f64,
-    source: &'static str,
-}
-
 /// What each joint's torque is, for the table.
 fn joint_label(name: &str) -> &'static str {
     match name {
@@ -191,12 +173,20 @@ fn joint_label(name: &str) -> &'static str {
     }
 }
 
-fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>, body: &BodyMass) -> String {
-    let mut o = format!(
-        "torques in N m and N m/kg of a body mass of {} kg ({})
-",
-        body.kg, body.source
-    );
+fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>) -> String {
+    let mut o = String::new();
+    if let Some(body) = swings.first().map(|s| &s.body_mass) {
+        let source = match &body.source {
+            BodyMassSource::Given => "--body-mass-kg".to_string(),
+            BodyMassSource::Model => format!("{}, with --body-mass-kg", body.source),
+            _ => format!("{}; --body-mass-kg overrides it", body.source),
+        };
+        let _ = writeln!(
+            o,
+            "torques in N m and N m/kg of a body mass of {} kg ({source})",
+            body.kg
+        );
+    }
     let filter = match cutoff_hz {
         Some(f) => format!("zero-lag 2nd-order Butterworth at {f} Hz"),
         None => "unfiltered".into(),
@@ -233,7 +223,7 @@ fn summary(swings: &[InverseSwing], cutoff_hz: Option<f64>, body: &BodyMass) -> 
                 o,
                 "{:<14} {peak:>10.3} N m {:>7.3} N m/kg {:>10.3} N m {:>12.3} N m",
                 joint_label(name),
-                peak / body.kg,
+                peak / swing.body_mass.kg,
                 crate::fit::rms(s.torque_nm.joint(j)),
                 crate::fit::rms(s.remainder_nm.joint(j))
             );

@@ -18,6 +18,7 @@ mod progress;
 mod report;
 mod simulate;
 mod stepwise_report;
+mod stick_report;
 mod swings;
 mod trial_report;
 

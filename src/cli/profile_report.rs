@@ -6,8 +6,48 @@
 use super::report::{BASE, WITH, escape, plot_panels, series};
 use crate::diagnose::profile::TorqueProfiles;
 use crate::effects::profile::PENALISED_COEFFICIENTS;
+use crate::inverse::reference::correlation;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Why the profile (the line) and the remainder (the dots) need not agree.
+const LINE_AGAINST_DOTS: &str = "<p class=\"caption\"><b>Line and dots answer different \
+     questions.</b> The line is the torque that, added to the baseline model and simulated \
+     forward, reproduces the measured <em>angles</em> best; the penalty keeps it smooth and \
+     small, the baseline's initial velocities are re-fitted with it (they absorb part of any \
+     torque near toe-off), and the angles barely respond to short torque features, so the \
+     line follows the slow part of the dots. The dots are computed the other way round: the \
+     measured angles, low-passed at 6 Hz and differentiated twice, put into the baseline's \
+     equations; accelerations amplify the measurement noise and the marker offsets, so the \
+     dots scatter and can carry torques no motion of this model needs. Where they disagree, \
+     trust the line for what explains the angles and the dots for where the model's \
+     equations fail; the correlation and RMS difference above say how far they agree.</p>";
+
+/// The profile `torque_nm` (at `time_s`) against the trusted remainder samples
+/// (`dots_t_s`, `dots_nm`): correlation and RMS difference over the dots.
+fn agreement_text(torque_nm: &[f64], time_s: &[f64], dots_t_s: &[f64], dots_nm: &[f64]) -> String {
+    let line: Vec<f64> = dots_t_s
+        .iter()
+        .filter_map(|t| time_s.iter().position(|s| s == t).map(|k| torque_nm[k]))
+        .collect();
+    if line.len() != dots_nm.len() || line.is_empty() {
+        return "no trusted inverse-dynamics samples to compare with".into();
+    }
+    let rms = (line
+        .iter()
+        .zip(dots_nm)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / line.len() as f64)
+        .sqrt();
+    let r = correlation(&line, dots_nm).map_or("-".into(), |r| format!("{r:.2}"));
+    format!(
+        "line against dots over {} trusted samples: correlation {r}, RMS difference {rms:.2} N m \
+         (dots' RMS {:.2} N m)",
+        line.len(),
+        crate::fit::rms(dots_nm)
+    )
+}
 
 pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
     let mut body = format!(
@@ -73,7 +113,14 @@ pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
             &[],
             &[],
         )?;
-        let _ = write!(body, "<img src=\"{name}\" alt=\"{}\">", escape(f.effect));
+        let _ = write!(
+            body,
+            "<img src=\"{name}\" alt=\"{}\"><p class=\"caption\">{}: {}</p>",
+            escape(f.effect),
+            f.effect,
+            agreement_text(&f.torque_nm, &f.time_s, &tt, &tr)
+        );
     }
+    body += LINE_AGAINST_DOTS;
     Ok(body)
 }

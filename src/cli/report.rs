@@ -21,6 +21,8 @@ const PANELS: [&str; 5] = [
 const ANGLES_SVG: &str = include_str!("angles.svg");
 pub(super) const BASE: RGBColor = RGBColor(200, 60, 40);
 pub(super) const WITH: RGBColor = RGBColor(30, 100, 200);
+/// Another tool's joint moments (Plug-in Gait's).
+const PLUGIN_GAIT: RGBColor = RGBColor(40, 150, 60);
 
 pub(super) struct Series<'a> {
     label: String,
@@ -56,6 +58,53 @@ pub(super) fn series(
     }
 }
 
+/// A series drawn on some panels only (`points[c]` empty: not on panel c).
+pub(super) fn panel_series(
+    label: String,
+    color: RGBColor,
+    panels: Vec<Vec<(f64, f64)>>,
+    dots: bool,
+) -> Series<'static> {
+    let mut points: [Vec<(f64, f64)>; 5] = Default::default();
+    for (slot, p) in points.iter_mut().zip(panels) {
+        *slot = p;
+    }
+    Series {
+        label,
+        color,
+        points,
+        dots,
+        _p: std::marker::PhantomData,
+    }
+}
+
+/// The measured swing on a chart's time axis: its toe-off and heel strike are marked,
+/// and a second axis gives the time in % of the swing.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SwingSpan {
+    pub toe_off_t_s: f64,
+    pub heel_strike_t_s: f64,
+}
+
+impl SwingSpan {
+    /// `t` in % of the swing (toe-off 0, heel strike 100).
+    fn percent(&self, t: f64) -> f64 {
+        100.0 * (t - self.toe_off_t_s) / (self.heel_strike_t_s - self.toe_off_t_s)
+    }
+
+    /// The span of a record that runs from toe-off to heel strike.
+    fn of_record(t_s: &[f64]) -> Option<Self> {
+        let (&a, &b) = (t_s.first()?, t_s.last()?);
+        (b > a).then_some(Self {
+            toe_off_t_s: a,
+            heel_strike_t_s: b,
+        })
+    }
+}
+
+/// The caption that says what the measured events' lines and the top axis are.
+pub(super) const SWING_AXIS_CAPTION: &str = "Grey solid lines: the measured toe-off and heel      strike; the top axis gives the time in % of the swing (toe-off 0 %, heel strike 100 %).";
+
 /// A fitted model's events, drawn as vertical lines on the curves.
 pub(super) struct Marks {
     color: RGBColor,
@@ -73,7 +122,8 @@ impl Marks {
     }
 }
 
-/// `fit.svg` (model and data) and `residuals.svg` in `dir`, `shade` marking windows.
+/// `fit.svg` (model and data) and `residuals.svg` in `dir`, `shade` marking windows;
+/// `span`: the measured swing, toe-off to heel strike.
 fn plot_fit_and_residuals(
     dir: &Path,
     fits: &[Series],
@@ -81,22 +131,25 @@ fn plot_fit_and_residuals(
     residual_title: &str,
     shade: &[Window],
     marks: &[Marks],
+    span: Option<SwingSpan>,
 ) -> Result<(), String> {
-    plot(
+    plot_swing_panels(
         &dir.join("fit.svg"),
         "model and data (dashed: knee-lock, dotted: heel strike of the fitted model)",
         "angle [deg]",
+        &PANELS,
         fits,
-        &[],
-        marks,
+        (&[], marks),
+        span,
     )?;
-    plot(
+    plot_swing_panels(
         &dir.join("residuals.svg"),
         residual_title,
         "residual [deg]",
+        &PANELS,
         resid,
-        shade,
-        marks,
+        (shade, marks),
+        span,
     )
 }
 
@@ -121,6 +174,20 @@ pub(super) fn plot_panels(
     shade: &[Window],
     marks: &[Marks],
 ) -> Result<(), String> {
+    plot_swing_panels(path, title, y_label, captions, all, (shade, marks), None)
+}
+
+/// [`plot_panels`], with the measured swing's events and a % of swing axis when
+/// `span` is given.
+pub(super) fn plot_swing_panels(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    captions: &[&str],
+    all: &[Series],
+    (shade, marks): (&[Window], &[Marks]),
+    span: Option<SwingSpan>,
+) -> Result<(), String> {
     let root = SVGBackend::new(path, (900, 250 * captions.len() as u32)).into_drawing_area();
     let e = |x: &dyn std::fmt::Display| format!("plot {}: {x}", path.display());
     root.fill(&WHITE).map_err(|x| e(&x))?;
@@ -135,19 +202,60 @@ pub(super) fn plot_panels(
             y1 = y1.max(*y);
         }
         let pad = 0.08 * (y1 - y0).max(0.5);
+        // The measured events a little inside the frame, so that their lines show.
+        if let Some(sp) = span {
+            let margin = 0.02 * (sp.heel_strike_t_s - sp.toe_off_t_s);
+            t0 = t0.min(sp.toe_off_t_s - margin);
+            t1 = t1.max(sp.heel_strike_t_s + margin);
+        }
+        let percent = |t: f64| span.map_or(t, |sp| sp.percent(t));
         let mut chart = ChartBuilder::on(area)
             .margin(8)
             .x_label_area_size(30)
+            .top_x_label_area_size(if span.is_some() { 30 } else { 0 })
             .y_label_area_size(55)
             .caption(captions[c], ("sans-serif", 16))
             .build_cartesian_2d(t0..t1, (y0 - pad)..(y1 + pad))
-            .map_err(|x| e(&x))?;
+            .map_err(|x| e(&x))?
+            .set_secondary_coord(percent(t0)..percent(t1), (y0 - pad)..(y1 + pad));
         chart
             .configure_mesh()
             .x_desc("t [s]")
             .y_desc(y_label)
             .draw()
             .map_err(|x| e(&x))?;
+        if let Some(sp) = span {
+            chart
+                .configure_secondary_axes()
+                .x_desc("% of swing")
+                .y_labels(0)
+                .draw()
+                .map_err(|x| e(&x))?;
+            let grey = RGBColor(110, 110, 110);
+            for (t, name) in [
+                (sp.toe_off_t_s, "toe-off"),
+                (sp.heel_strike_t_s, "heel strike"),
+            ] {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(t, y0 - pad), (t, y1 + pad)],
+                        grey.stroke_width(1),
+                    )))
+                    .map_err(|x| e(&x))?;
+                let anchor = if t < 0.5 * (t0 + t1) {
+                    t
+                } else {
+                    t - 0.1 * (t1 - t0)
+                };
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        name,
+                        (anchor, y1 + 0.6 * pad),
+                        ("sans-serif", 12).into_font().color(&grey),
+                    )))
+                    .map_err(|x| e(&x))?;
+            }
+        }
         for w in shade
             .iter()
             .filter(|w| c < CHANNELS.len() && w.channel == CHANNELS[c])
@@ -195,19 +303,24 @@ pub(super) fn plot_panels(
     root.present().map_err(|x| e(&x))
 }
 
+/// The data's times from its first sample (the measured toe-off).
+fn relative_times(p: &Problem) -> Vec<f64> {
+    p.data.time_s.iter().map(|t| t - p.data.time_s[0]).collect()
+}
+
 fn curves_series(
     p: &Problem,
     r: &FitReport,
     label: String,
     color: RGBColor,
 ) -> Result<Series<'static>, String> {
-    let t: Vec<f64> = p.data.time_s.iter().map(|t| t - p.data.time_s[0]).collect();
+    let t = relative_times(p);
     let c = p.curves(&r.fitted).map_err(|e| e.to_string())?;
     Ok(series(label, color, &t, [&c[0], &c[1], &c[2]], true, false))
 }
 
 fn data_series(p: &Problem) -> Series<'static> {
-    let t: Vec<f64> = p.data.time_s.iter().map(|t| t - p.data.time_s[0]).collect();
+    let t = relative_times(p);
     series(
         "data".into(),
         BLACK,
@@ -262,7 +375,9 @@ fn legend(series: &[&Series], shaded: bool) -> String {
     legend_with(
         series,
         shaded,
-        "Vertical lines: the fitted model's knee-lock (dashed) and heel strike (dotted), in its colour.",
+        &format!(
+            "Vertical lines: the fitted model's knee-lock (dashed) and heel strike (dotted),              in its colour. {SWING_AXIS_CAPTION}"
+        ),
     )
 }
 
@@ -357,6 +472,7 @@ pub fn write_diagnosis(
         "residuals (model − data), worst windows shaded",
         &d.baseline.worst_windows,
         &marks,
+        SwingSpan::of_record(&relative_times(base)),
     )?;
     let b = &d.baseline;
     let mut body = errata_banner(&d.thesis_errata);
@@ -437,8 +553,23 @@ pub fn write_diagnosis(
         .iter()
         .map(|w| format!("<p><b>warning</b>: {}</p>", escape(&w.to_string())))
         .collect();
-    if let Some(s) = &d.stepwise {
-        body += &super::stepwise_report::write(dir, base, d, s)?;
+    match &d.stepwise {
+        Some(s) => body += &super::stepwise_report::write(dir, base, d, s)?,
+        // Without a stepwise path (which draws its final model), the best candidate's.
+        None => {
+            let (p, fit, label) = match (d.candidates.first(), d.candidate_fits.first()) {
+                (Some(best), Some((p, fit))) => (p, fit, format!("with {}", best.effect)),
+                _ => (base, &d.baseline_fit, "baseline".to_string()),
+            };
+            super::stick_report::write(&dir.join("stick_figures.svg"), p, fit, &label)?;
+            let _ = write!(
+                body,
+                "<h2>Stick figures</h2><img src=\"stick_figures.svg\" alt=\"the walker {} \
+                 against the measured segments\"><p class=\"caption\">{}</p>",
+                escape(&label),
+                super::stick_report::STICK_CAPTION
+            );
+        }
     }
     if let Some(p) = &d.torque_profiles {
         body += &super::profile_report::write(dir, p)?;
@@ -493,7 +624,15 @@ pub fn write_fit(
         residual_series(after, added.clone(), WITH),
     ];
     let marks = [Marks::of(before, BASE), Marks::of(after, WITH)];
-    plot_fit_and_residuals(dir, &fits, &resid, "residuals (model − data)", &[], &marks)?;
+    plot_fit_and_residuals(
+        dir,
+        &fits,
+        &resid,
+        "residuals (model − data)",
+        &[],
+        &marks,
+        SwingSpan::of_record(&relative_times(base)),
+    )?;
     let mut body = errata_banner(&after.thesis_errata);
     let _ = write!(
         body,
@@ -554,14 +693,22 @@ pub fn write_fit(
 pub fn write_inverse_dynamics(
     dir: &Path,
     swings: &[crate::requests::InverseSwing],
-    body_mass_kg: f64,
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let mass = swings.first().map_or(String::new(), |s| {
+        format!(
+            "; per kilogram, divide by the body mass of {} kg ({})",
+            s.body_mass.kg,
+            escape(&s.body_mass.source.to_string())
+        )
+    });
     let mut body = format!(
         "<p class=\"caption\">Torques in N m, positive when they flex the joint (hip flexion \
-         σ − θ, knee flexion σ − φ); per kilogram, divide by the body mass of {body_mass_kg} kg. \
-         Time on the trial's own clock, from the measured toe-off to the measured heel strike \
-         (the plot's ends). The stance-ankle torque is the whole body's moment about the \
+         σ − θ, knee flexion σ − φ){mass}. Time on the trial's own clock (bottom axis) and in \
+         % of the swing (top axis), from the measured toe-off to the measured heel strike \
+         (grey lines). Where the file stores Plug-in Gait's moments, they are drawn in green on \
+         the hip and knee panels in walkcycle's convention: the stored internal moment \
+         (extension positive, N m/kg) with its sign changed, times the body mass. The stance-ankle torque is the whole body's moment about the \
          model's fixed stance ankle, not a measured ankle moment. Swings are numbered as \
          <code>walkcycle swings</code> numbers them, from 1.</p>"
     );
@@ -572,7 +719,7 @@ pub fn write_inverse_dynamics(
         fn joints(j: &crate::inverse::JointSeries) -> [&[f64]; 3] {
             [&j.ankle, &j.hip, &j.knee]
         }
-        let all = [
+        let mut all = vec![
             series(
                 "net torque".into(),
                 BASE,
@@ -590,16 +737,29 @@ pub fn write_inverse_dynamics(
                 true,
             ),
         ];
+        if let Some(r) = swing.reference_nm.as_ref().filter(|r| !r.time_s.is_empty()) {
+            let at = |v: &[f64]| r.time_s.iter().copied().zip(v.iter().copied()).collect();
+            all.push(panel_series(
+                "Plug-in Gait (the file's moments, −moment × body mass)".into(),
+                PLUGIN_GAIT,
+                vec![Vec::new(), at(&r.hip_nm), at(&r.knee_nm)],
+                false,
+            ));
+        }
         let name = format!("torque-swing-{number}.svg");
-        plot_panels(
+        plot_swing_panels(
             &dir.join(&name),
             "inverse dynamics (positive flexes)",
             "torque [N m]",
             &["stance ankle", "swing hip", "swing knee"],
             &all,
-            &[],
-            &[],
+            (&[], &[]),
+            Some(SwingSpan {
+                toe_off_t_s: s.toe_off_s,
+                heel_strike_t_s: s.heel_strike_s,
+            }),
         )?;
+        let body_mass_kg = swing.body_mass.kg;
         let peaks: Vec<String> = [
             ("stance ankle", &s.torque_nm.ankle),
             ("hip", &s.torque_nm.hip),
@@ -637,8 +797,11 @@ pub fn write_inverse_dynamics(
             legend_with(
                 &all.iter().collect::<Vec<_>>(),
                 false,
-                "The net torque is what the motion needs (inertia + velocity + gravity); the \
-                 remainder is what the model's viscosity and knee-lock do not supply.",
+                &format!(
+                    "The net torque is what the motion needs (inertia + velocity + gravity); the \
+                     remainder is what the model's viscosity and knee-lock do not supply. \
+                     {SWING_AXIS_CAPTION}"
+                ),
             ),
         );
     }

@@ -6,8 +6,7 @@
 use super::report::{BASE, Series, escape, plot, residual_series};
 use crate::diagnose::Diagnosis;
 use crate::diagnose::stepwise::Stepwise;
-use crate::fit::{ByChannel, FitReport, Problem};
-use crate::model::walker::{Leg, Walker};
+use crate::fit::{ByChannel, Problem};
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -19,8 +18,6 @@ const STEP_COLORS: [RGBColor; 4] = [
     RGBColor(150, 60, 170),
     RGBColor(230, 140, 20),
 ];
-/// Instants of the stick figures, as fractions of the swing.
-const STICK_FRACTIONS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
 fn error_falls(path: &Path, d: &Diagnosis, s: &Stepwise) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| format!("plot {}: {x}", path.display());
@@ -114,79 +111,6 @@ fn error_falls(path: &Path, d: &Diagnosis, s: &Stepwise) -> Result<(), String> {
     root.present().map_err(|x| e(&x))
 }
 
-/// Hip, knee and ankle of the swing leg and the stance ankle at angles `q` (m):
-/// the stance ankle at the origin, segments hang along (sin q, −cos q).
-/// Stance ankle, hip, knee and swing ankle (m), from the model's own chain points.
-fn stick(walker: &Walker, q: [f64; 3]) -> [(f64, f64); 4] {
-    let q = nalgebra::Vector3::from(q);
-    let at = |p: &crate::model::chain::ChainPoint<3>| {
-        let r = p.position(&walker.chain.kinds, &q);
-        (r.x, r.y)
-    };
-    [
-        (0.0, 0.0),
-        at(&walker.hip),
-        at(&walker.knee),
-        at(&walker.ankle),
-    ]
-}
-
-fn stick_figures(path: &Path, p: &Problem, r: &FitReport, label: &str) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| format!("plot {}: {x}", path.display());
-    let model = p.curves(&r.fitted).map_err(|x| x.to_string())?;
-    let data = [&p.data.theta_rad, &p.data.sigma_rad, &p.data.phi_rad];
-    let n = p.samples();
-    let walker = p.model().walker(Leg::Left);
-    let root = SVGBackend::new(path, (1000, 330)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = root
-        .titled(
-            &format!("{label} (blue) against the measured segments (black)"),
-            ("sans-serif", 18),
-        )
-        .map_err(|x| e(&x))?;
-    let reach = p.params.derived().l * 1.05;
-    for (area, frac) in root
-        .split_evenly((1, STICK_FRACTIONS.len()))
-        .iter()
-        .zip(STICK_FRACTIONS)
-    {
-        let i = ((n - 1) as f64 * frac).round() as usize;
-        let t = p.data.time_s[i] - p.data.time_s[0];
-        let mut chart = ChartBuilder::on(area)
-            .caption(format!("t = {t:.3} s"), ("sans-serif", 14))
-            .margin(6)
-            .build_cartesian_2d(-reach * 0.75..reach * 0.75, -0.1..reach * 1.05)
-            .map_err(|x| e(&x))?;
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(-reach, 0.0), (reach, 0.0)],
-                RGBColor(160, 160, 160),
-            )))
-            .map_err(|x| e(&x))?;
-        let figures = [
-            (stick(&walker, [data[0][i], data[1][i], data[2][i]]), BLACK),
-            (
-                stick(&walker, [model[0][i], model[1][i], model[2][i]]),
-                RGBColor(30, 100, 200),
-            ),
-        ];
-        for (pts, color) in figures {
-            // stance leg, then the swing thigh and shank
-            chart
-                .draw_series([
-                    PathElement::new(vec![pts[0], pts[1]], color.stroke_width(3)),
-                    PathElement::new(vec![pts[1], pts[2], pts[3]], color.stroke_width(3)),
-                ])
-                .map_err(|x| e(&x))?;
-            chart
-                .draw_series(pts.iter().map(|q| Circle::new(*q, 3, color.filled())))
-                .map_err(|x| e(&x))?;
-        }
-    }
-    root.present().map_err(|x| e(&x))
-}
-
 /// The stepwise figures into `dir` and their part of the page.
 pub fn write(dir: &Path, base: &Problem, d: &Diagnosis, s: &Stepwise) -> Result<String, String> {
     error_falls(&dir.join("error_falls.svg"), d, s)?;
@@ -219,7 +143,7 @@ pub fn write(dir: &Path, base: &Problem, d: &Diagnosis, s: &Stepwise) -> Result<
             format!("with {}", s.final_effects.join(" + ")),
         )
     };
-    stick_figures(&dir.join("stick_figures.svg"), fp, fr, &label)?;
+    super::stick_report::write(&dir.join("stick_figures.svg"), fp, fr, &label)?;
     let mut body = format!(
         "<h2>Stepwise path</h2><p>{}</p><table><tr><th>step</th><th>effect</th><th>RMS before → after</th>\
          <th>θ</th><th>σ</th><th>φ</th><th>ΔBIC</th><th>fitted</th></tr>",
@@ -294,28 +218,9 @@ pub fn write(dir: &Path, base: &Problem, d: &Diagnosis, s: &Stepwise) -> Result<
         );
     }
     body += "</table><img src=\"error_falls.svg\"><img src=\"residuals_steps.svg\"><img src=\"stick_figures.svg\">";
+    body += &format!(
+        "<p class=\"caption\">{}</p>",
+        super::stick_report::STICK_CAPTION
+    );
     Ok(body)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::Params;
-
-    #[test]
-    fn the_stick_figure_has_the_segments_lengths_and_absolute_angles() {
-        let d = Params::default().derived();
-        let walker = Walker::build(&Params::default(), &Default::default(), Leg::Left);
-        let q = [0.2, -0.3, -0.7];
-        let [ankle, hip, knee, foot] = stick(&walker, q);
-        let seg = |a: (f64, f64), b: (f64, f64)| (b.0 - a.0, b.1 - a.1);
-        // θ from the upward vertical, σ and φ from the downward vertical, CCW positive.
-        for ((dx, dy), l, dir) in [
-            (seg(ankle, hip), d.l, (-q[0].sin(), q[0].cos())),
-            (seg(hip, knee), d.l1, (q[1].sin(), -q[1].cos())),
-            (seg(knee, foot), d.l2, (q[2].sin(), -q[2].cos())),
-        ] {
-            assert!((dx - l * dir.0).abs() < 1e-12 && (dy - l * dir.1).abs() < 1e-12);
-        }
-    }
 }

@@ -22,14 +22,16 @@ use std::path::Path;
 use c3dio::{C3d, ForcePlatformType};
 use thiserror::Error;
 
-use super::c3d_events::read_event_parameters;
+use super::c3d_events::{read_event_parameters, read_float_parameter};
 use super::markers::{
     LegSegments, MarkerError, MarkerMapping, MarkerTrajectories, Progression, SubjectSegments, add,
     cross, dot, norm, scale, sub, unit,
 };
 use super::plausibility::{MAX_FILE_BYTES, read_at_most};
 use super::plugin_gait::{self, PluginGaitError};
-use super::trial::{AngleSource, ForcePlate, GaitEvent, GaitEventKind, Trial, TrialFormat};
+use super::trial::{
+    AngleSource, FileBodyMass, ForcePlate, GaitEvent, GaitEventKind, Trial, TrialFormat,
+};
 use crate::model::walker::Leg;
 
 /// How a marker file becomes segment angles.
@@ -218,7 +220,13 @@ fn build_trial(
     let from_markers =
         options.mapping.is_none() && (options.ignore_model_centres || !mapping.fits(&markers));
     let centres = if from_markers {
-        plugin_gait::marker_joint_centres(&markers)
+        // Without a mapping, markers that are not Plug-in Gait's call for one.
+        plugin_gait::marker_joint_centres(&markers).map_err(|e| match e {
+            MarkerError::MissingMarkers { missing, available } => {
+                MarkerError::NotPluginGait { missing, available }
+            }
+            e => e,
+        })
     } else {
         mapping.joint_centres(&markers)
     }
@@ -281,8 +289,38 @@ fn build_trial(
         reference_moments,
         analog,
         subject: SubjectSegments::of(segments),
+        body_mass: body_mass(bytes, &mut notes),
         notes,
     })
+}
+
+/// Where C3D files keep the subject's body mass (kg), the first found wins: Vicon
+/// Nexus's processing parameters, then a SUBJECTS group that carries it.
+const BODY_MASS_PARAMETERS: [(&str, &str); 3] = [
+    ("PROCESSING", "Bodymass"),
+    ("SUBJECTS", "Bodymass"),
+    ("SUBJECTS", "Mass"),
+];
+
+/// The subject's body mass from the file's parameters; a value of zero or less (how
+/// Nexus leaves it unset) is no body mass, and said in `notes`.
+fn body_mass(bytes: &[u8], notes: &mut Vec<String>) -> Option<FileBodyMass> {
+    for (group, name) in BODY_MASS_PARAMETERS {
+        let values = read_float_parameter(bytes, group, &name.to_ascii_uppercase());
+        let Some(kg) = values.ok().and_then(|v| v.first().copied()) else {
+            continue;
+        };
+        if kg.is_finite() && kg > 0.0 {
+            return Some(FileBodyMass {
+                kg,
+                parameter: format!("{group}:{name}"),
+            });
+        }
+        notes.push(format!(
+            "{group}:{name} is {kg} (unset): no body mass from the file"
+        ));
+    }
+    None
 }
 
 /// Every POINT entry in file units (markers, and the model outputs stored as points).

@@ -60,6 +60,36 @@ impl<'a> Section<'a> {
     }
 }
 
+impl Processor {
+    /// A 4-byte float as this processor stores it.
+    fn float(self, b: [u8; 4]) -> f64 {
+        match self {
+            Processor::Intel => f32::from_le_bytes(b) as f64,
+            Processor::Mips => f32::from_be_bytes(b) as f64,
+            // DEC F-floating: the 16-bit halves swapped, exponent bias 128 not 127.
+            Processor::Dec => f32::from_le_bytes([b[2], b[3], b[0], b[1]]) as f64 / 4.0,
+        }
+    }
+}
+
+/// A float parameter's values (empty when the file has no such parameter or it is not
+/// made of floats): e.g. Vicon's `PROCESSING:Bodymass`. Names are matched in upper case.
+pub fn read_float_parameter(
+    bytes: &[u8],
+    group: &str,
+    name: &str,
+) -> Result<Vec<f64>, ParameterRecordError> {
+    let section = parameter_section(bytes)?;
+    Ok(match section.find(group, name) {
+        Some(r) if r.kind == 4 => r
+            .data
+            .chunks_exact(4)
+            .map(|b| section.processor.float(b.try_into().expect("chunks of 4")))
+            .collect(),
+        _ => Vec::new(),
+    })
+}
+
 /// A character parameter as one trimmed string per entry (empty when the file has no
 /// such parameter or it is not made of characters): e.g. Vicon's `EMG:SIDE`.
 pub fn read_string_parameter(
@@ -88,15 +118,7 @@ pub fn read_event_parameters(bytes: &[u8]) -> Result<EventParameters, ParameterR
     let (processor, start) = (section.processor, section.start);
     let err = |offset, what| ParameterRecordError { offset, what };
     let find = |name: &str| section.find("EVENT", name);
-    let float = |b: &[u8]| -> f64 {
-        let b: [u8; 4] = b.try_into().expect("chunks of 4");
-        match processor {
-            Processor::Intel => f32::from_le_bytes(b) as f64,
-            Processor::Mips => f32::from_be_bytes(b) as f64,
-            // DEC F-floating: the 16-bit halves swapped, exponent bias 128 not 127.
-            Processor::Dec => f32::from_le_bytes([b[2], b[3], b[0], b[1]]) as f64 / 4.0,
-        }
-    };
+    let float = |b: &[u8]| processor.float(b.try_into().expect("chunks of 4"));
     let times_s = match find("TIMES") {
         Some(r) if r.kind == 4 && r.dims.first() == Some(&2) => r
             .data

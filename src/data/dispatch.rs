@@ -256,11 +256,12 @@ pub fn read_swings(path: &Path, options: &TrialOptions) -> Result<CutTrial, Tria
     };
     let events = detect_events(&trial, forced)?;
     let mut swings = cut_swings(&trial, &events);
-    match &cycle {
-        // A normalised cycle's swings wrap around its end: the motion check reads a
-        // continuous record, so it applies to recorded trials only.
-        Some(_) => swings = swings_of_one_cycle(swings),
-        None => super::event_check::mark_contradicting_swings(&trial, &events, &mut swings),
+    // A normalised cycle is laid twice end to end, a continuous record: its events by
+    // hand are held against its motion as a recorded trial's are, before one swing per
+    // leg is kept (a complete one where the repeat has it).
+    super::event_check::mark_contradicting_swings(&trial, &events, &mut swings);
+    if cycle.is_some() {
+        swings = swings_of_one_cycle(swings);
     }
     Ok(CutTrial {
         trial,

@@ -80,6 +80,22 @@ pub enum MarkerError {
         available: Vec<String>,
     },
 
+    /// A marker file without a mapping whose markers are not Plug-in Gait's.
+    #[error(
+        "not a Plug-in Gait marker set: missing marker{} {}; the file has: {}. Name the \
+         markers at the joint centres with --markers KEY=MARKER,... (keys {}), e.g. \
+         --markers left_hip=LGT,left_knee=LKNEE,left_ankle=LMAL,right_hip=RGT,\
+         right_knee=RKNEE,right_ankle=RMAL with the file's own names (docs/data.md)",
+        plural(.missing.len()),
+        .missing.join(", "),
+        .available.join(", "),
+        MAPPING_KEYS.join(", ")
+    )]
+    NotPluginGait {
+        missing: Vec<String>,
+        available: Vec<String>,
+    },
+
     #[error("--markers: '{text}' is not KEY=MARKER")]
     MappingSyntax { text: String },
 

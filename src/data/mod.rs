@@ -23,6 +23,7 @@
 //! added weights of each trial in `data/thesis/trials.toml` ([`parse_trials_toml`]).
 
 pub mod assumptions;
+pub mod body_mass;
 mod c3d;
 mod c3d_analog;
 mod c3d_events;
@@ -66,7 +67,7 @@ pub use plausibility::{
     Implausibility, ImplausibleData, MAX_DATA_ROWS, MAX_FILE_BYTES, PlausibilityWarning, Rules,
 };
 pub use trial::{
-    AngleSource, ForcePlate, GaitEvent, GaitEventKind, LegKinematics, ReferenceMoments, Trial,
-    TrialFormat,
+    AngleSource, FileBodyMass, ForcePlate, GaitEvent, GaitEventKind, LegKinematics,
+    ReferenceMoments, Trial, TrialFormat,
 };
 pub use trials::{AddedMassSegment, THESIS_TRIALS, TrialInfo, parse_trials_toml, read_trials_toml};

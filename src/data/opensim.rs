@@ -390,6 +390,7 @@ pub fn coordinates_trial(
         reference_moments: None,
         analog: Vec::new(),
         subject: None,
+        body_mass: None,
         notes: all_notes,
     })
 }

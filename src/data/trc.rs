@@ -145,6 +145,7 @@ pub fn trial_from_trc(
         reference_moments: None,
         analog: Vec::new(),
         subject: SubjectSegments::of(segments),
+        body_mass: None,
         notes: vec![
             format!(
                 "segment angles from the joint centres {}",

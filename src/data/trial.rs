@@ -107,6 +107,15 @@ pub struct ReferenceMoments {
     pub valid: Vec<bool>,
 }
 
+/// The subject's body mass as the file records it (the default of the torques' per
+/// kilogram normalisation).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FileBodyMass {
+    pub kg: f64,
+    /// Where the file keeps it, e.g. `PROCESSING:Bodymass` of a C3D file.
+    pub parameter: String,
+}
+
 /// A whole walking trial.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trial {
@@ -131,6 +140,8 @@ pub struct Trial {
     pub analog: Vec<super::emg::AnalogChannel>,
     /// The subject's segments as the joint centres measure them (trials from markers).
     pub subject: Option<SubjectSegments>,
+    /// The subject's body mass, where the file records it.
+    pub body_mass: Option<FileBodyMass>,
     /// What the reader did that is worth knowing but not an error.
     pub notes: Vec<String>,
 }

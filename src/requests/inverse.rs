@@ -4,6 +4,7 @@
 
 use super::{RequestError, RequestErrorKind, model_from_toml_text, parse_added_mass};
 use crate::config::ModelConfig;
+use crate::data::body_mass::{BodyMass, ImplausibleBodyMass};
 use crate::data::events::EventSource;
 use crate::data::swings::{complete_swings, swing_measurement};
 use crate::data::{
@@ -41,6 +42,9 @@ pub struct InverseDynamicsRequest {
     /// The swing itself, when a program hands it over as arrays rather than a file
     /// (`data` is then its label): used instead of reading `data`.
     pub measurement: Option<Measurement>,
+    /// The subject's body mass (kg) that torques per kilogram divide by and per-kilogram
+    /// reference moments multiply by; None: the trial file's, else the model's total mass.
+    pub body_mass_kg: Option<f64>,
 }
 
 /// The keys `wc_inverse_dynamics_json`'s options may hold.
@@ -53,6 +57,7 @@ const KEYS: &[&str] = &[
     "grf",
     "events",
     "accept_implausible",
+    "body_mass_kg",
 ];
 
 impl InverseDynamicsRequest {
@@ -67,6 +72,7 @@ impl InverseDynamicsRequest {
             swing: None,
             accept_implausible: false,
             measurement: None,
+            body_mass_kg: None,
         }
     }
 
@@ -136,6 +142,12 @@ impl InverseDynamicsRequest {
                 .as_bool()
                 .ok_or("options JSON: accept_implausible must be true or false")?;
         }
+        if let Some(kg) = obj.get("body_mass_kg") {
+            r.body_mass_kg = Some(
+                kg.as_f64()
+                    .ok_or("options JSON: body_mass_kg must be a number of kg")?,
+            );
+        }
         r.trial.grf = text("grf")?.map(PathBuf::from);
         r.trial.events = text("events")?
             .map(EventSource::parse)
@@ -185,6 +197,56 @@ pub struct InverseSwing {
     /// What the plausibility rules found in its data and let through
     /// (`accept_implausible`).
     pub warnings: Vec<PlausibilityWarning>,
+    /// The body mass its torques per kilogram divide by, and where it came from.
+    pub body_mass: BodyMass,
+    /// The trial's reference moments over the swing, for plotting with the torques.
+    pub reference_nm: Option<ReferenceTorques>,
+}
+
+/// Another tool's hip and knee moments over one swing, in walkcycle's convention (N m,
+/// positive flexes: −(stored per-kilogram moment) × body mass), at the samples that
+/// have them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceTorques {
+    /// The reference's own convention, as its reader states it.
+    pub convention: String,
+    pub time_s: Vec<f64>,
+    pub hip_nm: Vec<f64>,
+    pub knee_nm: Vec<f64>,
+}
+
+impl ReferenceTorques {
+    /// The samples of `reference` (the whole trial's, one leg) from `first_sample` on,
+    /// over the swing's `time_s`.
+    fn over(
+        reference: &crate::data::ReferenceMoments,
+        first_sample: usize,
+        time_s: &[f64],
+        body_mass_kg: f64,
+    ) -> Self {
+        let mut out = Self {
+            convention: reference.convention.clone(),
+            time_s: Vec::new(),
+            hip_nm: Vec::new(),
+            knee_nm: Vec::new(),
+        };
+        for (k, t) in time_s.iter().enumerate() {
+            let i = first_sample + k;
+            if reference.valid.get(i) == Some(&true) {
+                out.time_s.push(*t);
+                out.hip_nm.push(-reference.hip_nm_per_kg[i] * body_mass_kg);
+                out.knee_nm
+                    .push(-reference.knee_nm_per_kg[i] * body_mass_kg);
+            }
+        }
+        out
+    }
+}
+
+/// A body mass that no human has, as the request's error: blamed on `body_mass_kg`,
+/// which is what overrides it.
+fn body_mass_error(e: ImplausibleBodyMass) -> RequestError {
+    RequestError::option("body_mass_kg", e)
 }
 
 /// A swing of a trial that the plausibility rules refused: the others still run.
@@ -287,13 +349,23 @@ pub fn run_inverse_dynamics(
             Leg::Right
         };
         let (torques, trusted) = one_swing(&m, &model, req.cutoff_hz, leg)?;
-        let source = json!({"path": req.data.display().to_string(), "samples": m.len()});
+        let path = req.data.display().to_string();
+        let body_mass = BodyMass::resolve(
+            req.body_mass_kg,
+            None,
+            &path,
+            req.model.params.total_mass_kg,
+        )
+        .map_err(body_mass_error)?;
+        let source = json!({"path": path, "samples": m.len()});
         let swing = InverseSwing {
             number: None,
             torques,
             trusted,
             reference: None,
             warnings,
+            body_mass,
+            reference_nm: None,
         };
         (source, vec![swing], Vec::new())
     };
@@ -313,6 +385,7 @@ pub fn run_inverse_dynamics(
         "schema": "walkcycle.inverse_dynamics/1",
         "data": source,
         "cutoff_hz": req.cutoff_hz,
+        "body_mass": swings.first().map(|s| &s.body_mass),
         "units": "N m; positive flexes the joint (hip: sigma - theta, knee: sigma - phi; ankle: theta, counter-clockwise)",
         "swings": docs,
     });
@@ -343,7 +416,14 @@ fn trial_swings(
             )
         })?],
     };
-    let body_mass_kg = req.model.params.total_mass_kg;
+    let body_mass = BodyMass::resolve(
+        req.body_mass_kg,
+        cut.trial.body_mass.as_ref(),
+        &cut.trial.path,
+        req.model.params.total_mass_kg,
+    )
+    .map_err(body_mass_error)?;
+    let body_mass_kg = body_mass.kg;
     let filter = req
         .cutoff_hz
         .map(|fc| Butterworth2::low_pass(fc, cut.trial.rate_hz))
@@ -375,12 +455,22 @@ fn trial_swings(
                 filter,
             )
         });
+        let reference_nm = cut.trial.reference_moments.as_ref().map(|r| {
+            ReferenceTorques::over(
+                &r[s.leg as usize],
+                s.first_sample,
+                &torques.time_s,
+                body_mass_kg,
+            )
+        });
         out.push(InverseSwing {
             number: Some(s.number),
             torques,
             trusted,
             reference,
             warnings,
+            body_mass: body_mass.clone(),
+            reference_nm,
         });
     }
     if out.is_empty() && !refused.is_empty() {
