@@ -4,7 +4,7 @@
 //! `knee-torque-profile.svg`).
 
 use super::report::{BASE, WITH, escape, plot_panels, series};
-use crate::diagnose::profile::TorqueProfiles;
+use crate::diagnose::profile::{ProfileFit, TorqueProfiles};
 use crate::effects::profile::PENALISED_COEFFICIENTS;
 use crate::inverse::reference::correlation;
 use std::fmt::Write as _;
@@ -23,29 +23,28 @@ const LINE_AGAINST_DOTS: &str = "<p class=\"caption\"><b>Line and dots answer di
      trust the line for what explains the angles and the dots for where the model's \
      equations fail; the correlation and RMS difference above say how far they agree.</p>";
 
-/// The profile `torque_nm` (at `time_s`) against the trusted remainder samples
-/// (`dots_t_s`, `dots_nm`): correlation and RMS difference over the dots.
-fn agreement_text(torque_nm: &[f64], time_s: &[f64], dots_t_s: &[f64], dots_nm: &[f64]) -> String {
-    let line: Vec<f64> = dots_t_s
+/// The profile (the line) against the remainder at its trusted samples (the dots):
+/// correlation and RMS difference over the dots.
+fn agreement_text(f: &ProfileFit) -> String {
+    let (line, dots): (Vec<f64>, Vec<f64>) = f
+        .torque_nm
         .iter()
-        .filter_map(|t| time_s.iter().position(|s| s == t).map(|k| torque_nm[k]))
-        .collect();
-    if line.len() != dots_nm.len() || line.is_empty() {
+        .zip(&f.remainder_nm)
+        .zip(&f.trusted)
+        .filter(|(_, ok)| **ok)
+        .map(|((a, b), _)| (*a, *b))
+        .unzip();
+    if line.is_empty() {
         return "no trusted inverse-dynamics samples to compare with".into();
     }
-    let rms = (line
-        .iter()
-        .zip(dots_nm)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        / line.len() as f64)
-        .sqrt();
-    let r = correlation(&line, dots_nm).map_or("-".into(), |r| format!("{r:.2}"));
+    let difference: Vec<f64> = line.iter().zip(&dots).map(|(a, b)| a - b).collect();
+    let r = correlation(&line, &dots).map_or("-".into(), |r| format!("{r:.2}"));
     format!(
-        "line against dots over {} trusted samples: correlation {r}, RMS difference {rms:.2} N m \
+        "line against dots over {} trusted samples: correlation {r}, RMS difference {:.2} N m \
          (dots' RMS {:.2} N m)",
         line.len(),
-        crate::fit::rms(dots_nm)
+        crate::fit::rms(&difference),
+        crate::fit::rms(&dots)
     )
 }
 
@@ -118,7 +117,7 @@ pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
             "<img src=\"{name}\" alt=\"{}\"><p class=\"caption\">{}: {}</p>",
             escape(f.effect),
             f.effect,
-            agreement_text(&f.torque_nm, &f.time_s, &tt, &tr)
+            agreement_text(f)
         );
     }
     body += LINE_AGAINST_DOTS;
