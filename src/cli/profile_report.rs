@@ -4,10 +4,49 @@
 //! `knee-torque-profile.svg`).
 
 use super::report::{BASE, WITH, escape, plot_panels, series};
-use crate::diagnose::profile::TorqueProfiles;
+use crate::diagnose::profile::{ProfileFit, TorqueProfiles};
 use crate::effects::profile::PENALISED_COEFFICIENTS;
+use crate::inverse::reference::correlation;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Why the profile (the line) and the remainder (the dots) need not agree.
+const LINE_AGAINST_DOTS: &str = "<p class=\"caption\"><b>Line and dots answer different \
+     questions.</b> The line is the torque that, added to the baseline model and simulated \
+     forward, reproduces the measured <em>angles</em> best; the penalty keeps it smooth and \
+     small, the baseline's initial velocities are re-fitted with it (they absorb part of any \
+     torque near toe-off), and the angles barely respond to short torque features, so the \
+     line follows the slow part of the dots. The dots are computed the other way round: the \
+     measured angles, low-passed at 6 Hz and differentiated twice, put into the baseline's \
+     equations; accelerations amplify the measurement noise and the marker offsets, so the \
+     dots scatter and can carry torques no motion of this model needs. Where they disagree, \
+     trust the line for what explains the angles and the dots for where the model's \
+     equations fail; the correlation and RMS difference above say how far they agree.</p>";
+
+/// The profile (the line) against the remainder at its trusted samples (the dots):
+/// correlation and RMS difference over the dots.
+fn agreement_text(f: &ProfileFit) -> String {
+    let (line, dots): (Vec<f64>, Vec<f64>) = f
+        .torque_nm
+        .iter()
+        .zip(&f.remainder_nm)
+        .zip(&f.trusted)
+        .filter(|(_, ok)| **ok)
+        .map(|((a, b), _)| (*a, *b))
+        .unzip();
+    if line.is_empty() {
+        return "no trusted inverse-dynamics samples to compare with".into();
+    }
+    let difference: Vec<f64> = line.iter().zip(&dots).map(|(a, b)| a - b).collect();
+    let r = correlation(&line, &dots).map_or("-".into(), |r| format!("{r:.2}"));
+    format!(
+        "line against dots over {} trusted samples: correlation {r}, RMS difference {:.2} N m \
+         (dots' RMS {:.2} N m)",
+        line.len(),
+        crate::fit::rms(&difference),
+        crate::fit::rms(&dots)
+    )
+}
 
 pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
     let mut body = format!(
@@ -73,7 +112,14 @@ pub(super) fn write(dir: &Path, p: &TorqueProfiles) -> Result<String, String> {
             &[],
             &[],
         )?;
-        let _ = write!(body, "<img src=\"{name}\" alt=\"{}\">", escape(f.effect));
+        let _ = write!(
+            body,
+            "<img src=\"{name}\" alt=\"{}\"><p class=\"caption\">{}: {}</p>",
+            escape(f.effect),
+            f.effect,
+            agreement_text(f)
+        );
     }
+    body += LINE_AGAINST_DOTS;
     Ok(body)
 }

@@ -5,6 +5,7 @@
 use super::muscles::{SwingMuscles, labelled_envelopes, swing_comparisons};
 use super::{RequestError, RequestErrorKind, model_from_toml_text, parse_added_mass};
 use crate::config::ModelConfig;
+use crate::data::body_mass::{BodyMass, ImplausibleBodyMass};
 use crate::data::emg::Assignment;
 use crate::data::events::EventSource;
 use crate::data::swings::{complete_swings, swing_measurement};
@@ -49,6 +50,9 @@ pub struct InverseDynamicsRequest {
     /// An OpenSim inverse-dynamics result (`.sto`) of the same trial, to compare each
     /// swing's hip and knee torques with.
     pub opensim_id: Option<PathBuf>,
+    /// The subject's body mass (kg) that torques per kilogram divide by and per-kilogram
+    /// reference moments multiply by; None: the trial file's, else the model's total mass.
+    pub body_mass_kg: Option<f64>,
 }
 
 /// The keys `wc_inverse_dynamics_json`'s options may hold.
@@ -62,6 +66,7 @@ const KEYS: &[&str] = &[
     "events",
     "accept_implausible",
     "opensim_id",
+    "body_mass_kg",
 ];
 
 impl InverseDynamicsRequest {
@@ -77,6 +82,7 @@ impl InverseDynamicsRequest {
             accept_implausible: false,
             measurement: None,
             opensim_id: None,
+            body_mass_kg: None,
         }
     }
 
@@ -123,6 +129,12 @@ impl InverseDynamicsRequest {
                 .ok_or("options JSON: accept_implausible must be true or false")?;
         }
         r.opensim_id = text("opensim_id")?.map(PathBuf::from);
+        if let Some(kg) = obj.get("body_mass_kg") {
+            r.body_mass_kg = Some(
+                kg.as_f64()
+                    .ok_or("options JSON: body_mass_kg must be a number of kg")?,
+            );
+        }
         trial_options(&obj, &mut r.trial)?;
         Ok(r)
     }
@@ -248,6 +260,56 @@ pub struct InverseSwing {
     /// What the plausibility rules found in its data and let through
     /// (`accept_implausible`).
     pub warnings: Vec<PlausibilityWarning>,
+    /// The body mass its torques per kilogram divide by, and where it came from.
+    pub body_mass: BodyMass,
+    /// The trial's reference moments over the swing, for plotting with the torques.
+    pub reference_nm: Option<ReferenceTorques>,
+}
+
+/// Another tool's hip and knee moments over one swing, in walkcycle's convention (N m,
+/// positive flexes: −(stored per-kilogram moment) × body mass), at the samples that
+/// have them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceTorques {
+    /// The reference's own convention, as its reader states it.
+    pub convention: String,
+    pub time_s: Vec<f64>,
+    pub hip_nm: Vec<f64>,
+    pub knee_nm: Vec<f64>,
+}
+
+impl ReferenceTorques {
+    /// The samples of `reference` (the whole trial's, one leg) from `first_sample` on,
+    /// over the swing's `time_s`.
+    fn over(
+        reference: &crate::data::ReferenceMoments,
+        first_sample: usize,
+        time_s: &[f64],
+        body_mass_kg: f64,
+    ) -> Self {
+        let mut out = Self {
+            convention: reference.convention.clone(),
+            time_s: Vec::new(),
+            hip_nm: Vec::new(),
+            knee_nm: Vec::new(),
+        };
+        for (k, t) in time_s.iter().enumerate() {
+            let i = first_sample + k;
+            if reference.valid.get(i) == Some(&true) {
+                out.time_s.push(*t);
+                out.hip_nm.push(-reference.hip_nm_per_kg[i] * body_mass_kg);
+                out.knee_nm
+                    .push(-reference.knee_nm_per_kg[i] * body_mass_kg);
+            }
+        }
+        out
+    }
+}
+
+/// A body mass that no human has, as the request's error: blamed on `body_mass_kg`,
+/// which is what overrides it.
+fn body_mass_error(e: ImplausibleBodyMass) -> RequestError {
+    RequestError::option("body_mass_kg", e)
 }
 
 /// A swing of a trial that the plausibility rules refused: the others still run.
@@ -361,7 +423,15 @@ pub fn run_inverse_dynamics(
             Leg::Right
         };
         let (torques, trusted) = one_swing(&m, &model, req.cutoff_hz, leg)?;
-        let source = json!({"path": req.data.display().to_string(), "samples": m.len()});
+        let path = req.data.display().to_string();
+        let body_mass = BodyMass::resolve(
+            req.body_mass_kg,
+            None,
+            &path,
+            req.model.params.total_mass_kg,
+        )
+        .map_err(body_mass_error)?;
+        let source = json!({"path": path, "samples": m.len()});
         let swing = InverseSwing {
             number: None,
             torques,
@@ -370,6 +440,8 @@ pub fn run_inverse_dynamics(
             opensim: None,
             muscles: None,
             warnings,
+            body_mass,
+            reference_nm: None,
         };
         (source, vec![swing], Vec::new())
     };
@@ -395,6 +467,7 @@ pub fn run_inverse_dynamics(
         "schema": "walkcycle.inverse_dynamics/1",
         "data": source,
         "cutoff_hz": req.cutoff_hz,
+        "body_mass": swings.first().map(|s| &s.body_mass),
         "units": "N m; positive flexes the joint (hip: sigma - theta, knee: sigma - phi; ankle: theta, counter-clockwise)",
         "swings": docs,
     });
@@ -425,7 +498,14 @@ fn trial_swings(
             )
         })?],
     };
-    let body_mass_kg = req.model.params.total_mass_kg;
+    let body_mass = BodyMass::resolve(
+        req.body_mass_kg,
+        cut.trial.body_mass.as_ref(),
+        &cut.trial.path,
+        req.model.params.total_mass_kg,
+    )
+    .map_err(body_mass_error)?;
+    let body_mass_kg = body_mass.kg;
     let filter = req
         .cutoff_hz
         .map(|fc| Butterworth2::low_pass(fc, cut.trial.rate_hz))
@@ -477,6 +557,14 @@ fn trial_swings(
                 problems,
             }
         });
+        let reference_nm = cut.trial.reference_moments.as_ref().map(|r| {
+            ReferenceTorques::over(
+                &r[s.leg as usize],
+                s.first_sample,
+                &torques.time_s,
+                body_mass_kg,
+            )
+        });
         out.push(InverseSwing {
             number: Some(s.number),
             torques,
@@ -485,6 +573,8 @@ fn trial_swings(
             opensim,
             muscles,
             warnings,
+            body_mass: body_mass.clone(),
+            reference_nm,
         });
     }
     if out.is_empty() && !refused.is_empty() {
