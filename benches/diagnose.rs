@@ -2,7 +2,9 @@
 //! a hidden knee viscosity (target ≤ 0.25 s on a 2-core machine), one stepwise
 //! diagnosis of a 50-sample swing with two hidden effects, up to 3 steps (≤ 1.5 s), and
 //! the fallback of an unexplained diagnosis: the hip and knee torque profiles of a
-//! trial-like swing with a hidden knee spring.
+//! trial-like swing with a hidden knee spring; and the joint stepwise diagnosis of
+//! all five complete swings of the Vicon trial, one story per leg, up to 3 effects
+//! (≤ 10 s).
 
 use walkcycle::diagnose::profile::fit_profiles;
 use walkcycle::diagnose::{DiagnoseOptions, diagnose, diagnose_with};
@@ -12,6 +14,18 @@ use walkcycle::fit::{Method, fit};
 
 fn main() {
     divan::main();
+}
+
+#[divan::bench(sample_count = 2)]
+fn joint_stepwise_vicon_five_swings(bencher: divan::Bencher) {
+    use walkcycle::requests::{FitRequest, JointDiagnosisRequest, run_joint_diagnosis};
+    let c3d = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/c3d/Vicon_analysis.c3d");
+    let mut template = FitRequest::new(walkcycle::config::ModelConfig::default(), c3d.clone());
+    template.subject_walker = true;
+    template.diagnosis.stepwise_max_effects = Some(3);
+    let req = JointDiagnosisRequest::for_trials(template, &[c3d], "both").unwrap();
+    assert_eq!(req.swings.len(), 5);
+    bencher.bench(|| divan::black_box(run_joint_diagnosis(&req, &|| {}).unwrap().legs.len()));
 }
 
 #[divan::bench(sample_count = 10)]

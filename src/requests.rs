@@ -24,10 +24,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub mod inverse;
+pub mod joint_diagnosis;
 pub mod muscles;
 pub mod simulate;
 pub mod trial_batch;
 pub use inverse::{InverseDynamicsRequest, InverseSwing, run_inverse_dynamics};
+pub use joint_diagnosis::{JointDiagnosis, JointDiagnosisRequest, run_joint_diagnosis};
 
 /// What kind of failure a request met.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

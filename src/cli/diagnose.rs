@@ -10,7 +10,7 @@ use crate::diagnose::{DiagnoseOptions, Diagnosis, floor, stepwise};
 use crate::effects::{ActiveEffect, file::EffectsConfig};
 use crate::fit::Anchor;
 use crate::fit::synthetic::Synthesis;
-use crate::requests::run_diagnosis;
+use crate::requests::{JointDiagnosis, JointDiagnosisRequest, run_diagnosis, run_joint_diagnosis};
 use clap::Args;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -45,6 +45,13 @@ pub struct DiagnoseArgs {
     /// floor; report the path and a backward check.
     #[arg(long)]
     pub stepwise: bool,
+    /// With --stepwise: one story per leg of the subject. The swings of a leg (every
+    /// complete swing of the trial, or of several trials: --data a.c3d b.c3d) share
+    /// the passive and measurement effects and an active torque's timing; each swing
+    /// keeps its toe-off state and the torque's size. Prints each leg's path with
+    /// the per-swing RMS at every step and on how many swings each effect helps.
+    #[arg(long, requires = "stepwise")]
+    pub joint: bool,
     /// With --stepwise: at most K effects (default 3).
     #[arg(long = "max-effects", value_name = "K", requires = "stepwise")]
     pub max_effects: Option<usize>,
@@ -80,6 +87,9 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
         },
     };
     req.subject_walker = !a.thesis_walker;
+    if a.joint {
+        return run_joint(a, req);
+    }
     if let Some((files, options)) = input.trial_swings()? {
         req.trial = options;
         // Standard error: standard output may be the JSON.
@@ -126,6 +136,171 @@ pub fn run_diagnose(a: &DiagnoseArgs) -> Result<i32, String> {
         }
     }
     Ok(0)
+}
+
+/// `diagnose --stepwise --joint`: the swings of every --data trial (and --trials
+/// list) gathered into one request, one path per leg.
+fn run_joint(a: &DiagnoseArgs, mut template: crate::requests::FitRequest) -> Result<i32, String> {
+    let input = &a.input;
+    for (flag, given) in [
+        ("--out-dir", input.batch.out_dir.is_some()),
+        ("--shard", input.batch.shard.is_some()),
+    ] {
+        if given {
+            return Err(format!(
+                "--joint diagnoses all swings at once and does not take {flag}"
+            ));
+        }
+    }
+    let mut swings = Vec::new();
+    let paths = if input.data.is_empty() {
+        Vec::new()
+    } else {
+        crate::batch::expand_inputs(&input.data)?
+    };
+    for path in paths {
+        match super::swings::trial_files(&[path.display().to_string()], &input.trial)? {
+            Some((files, options)) => {
+                template.trial = options;
+                swings.extend(files);
+            }
+            None => swings.push(crate::batch::BatchFile::plain(&path)),
+        }
+    }
+    if let Some(list) = &input.batch.trials {
+        swings.extend(crate::batch::trial_list(list).map_err(|e| format!("--trials: {e}"))?);
+    }
+    let req = JointDiagnosisRequest { template, swings };
+    let n = req.swings.len() * req.template.model.effects().candidates().len();
+    let pb = super::progress::bar(n, "screening fits");
+    let d = run_joint_diagnosis(&req, &|| pb.inc(1)).map_err(|e| e.flag_text())?;
+    pb.finish_and_clear();
+    if let Some(dir) = &a.report {
+        super::joint_report::write(dir, &d)?;
+    }
+    if a.json {
+        super::print_json(&d)?;
+    } else {
+        print!("{}", joint_text(&d));
+        if let Some(dir) = &a.report {
+            println!("report: {}", dir.join("index.html").display());
+        }
+    }
+    Ok(0)
+}
+
+/// A joint diagnosis as text: per leg, the path with every swing's RMS at each step
+/// and the consistency of the final effects.
+pub fn joint_text(d: &JointDiagnosis) -> String {
+    let mut o = String::new();
+    for w in &d.walkers {
+        let _ = match &w.subject_walker {
+            Some(s) => writeln!(
+                o,
+                "walker for {}: scaled to the subject's joint centres, L = {:.3} m, L1_frac = {:.3} (--thesis-walker for the model's)",
+                w.trial, s.leg_length_m, s.thigh_length_frac
+            ),
+            None => writeln!(o, "walker for {}: the model's", w.trial),
+        };
+    }
+    for s in &d.skipped_swings {
+        let _ = writeln!(o, "skipped {}: {}", s.data, s.error);
+    }
+    for leg in &d.single_swing_legs {
+        let _ = writeln!(
+            o,
+            "{leg} leg: one usable swing, no joint story (diagnose it with --swing N)"
+        );
+    }
+    for leg in &d.legs {
+        let names: Vec<String> = leg.swings.iter().map(|s| s.data.clone()).collect();
+        let _ = writeln!(
+            o,
+            "\njoint stepwise path, {} leg: {} swings, {} samples; floor {:.3} deg ({})",
+            leg.leg,
+            leg.swings.len(),
+            leg.samples,
+            leg.floor_deg,
+            leg.swings[0].floor_source
+        );
+        for (i, n) in names.iter().enumerate() {
+            let _ = writeln!(o, "  swing {}: {n}", i + 1);
+        }
+        let cells = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:>7.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let heads: Vec<String> = (1..=leg.swings.len())
+            .map(|i| format!("{:>7}", format!("sw {i}")))
+            .collect();
+        let _ = writeln!(
+            o,
+            "  {:<40} {:>7}  {}   ΔBIC     helps",
+            "step",
+            "all",
+            heads.join(" ")
+        );
+        let _ = writeln!(
+            o,
+            "  {:<40} {:>7.3}  {}",
+            "baseline",
+            leg.baseline_rms_deg,
+            cells(&leg.baseline_swing_rms_deg)
+        );
+        for (i, st) in leg.path.iter().enumerate() {
+            let label = format!("{}. + {} [{}]", i + 1, st.effect, st.class.name());
+            let _ = writeln!(
+                o,
+                "  {:<40} {:>7.3}  {}  {:>7.1}  {}/{}",
+                label,
+                st.rms_deg_after,
+                cells(&st.swing_rms_deg_after),
+                st.delta_bic,
+                st.swings_helped,
+                leg.swings.len()
+            );
+            for p in &st.passed_over {
+                let _ = writeln!(o, "       passed over: {p}");
+            }
+        }
+        for (effect, ps) in &leg.final_params {
+            let list: Vec<String> = ps.iter().map(|(k, e)| e.text(k, 4)).collect();
+            let _ = writeln!(o, "  {effect}: {}", list.join(", "));
+        }
+        for c in &leg.consistency {
+            let _ = writeln!(
+                o,
+                "  consistency: {} lowers the error on {} of {} swings; without it RMS {:.3} deg, ΔBIC {:+.1}: {}",
+                c.effect,
+                c.swings_helped,
+                c.swings,
+                c.rms_deg_without,
+                c.delta_bic_without,
+                match (c.needed, c.dropped) {
+                    (true, _) => "needed",
+                    (false, true) => "not needed, dropped",
+                    (false, false) => "not needed",
+                }
+            );
+        }
+        let _ = writeln!(
+            o,
+            "  final: RMS {:.3} deg (swings {}); stopped: {}",
+            leg.final_rms_deg,
+            cells(&leg.final_swing_rms_deg)
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(", "),
+            leg.stopped_because.name()
+        );
+        if let Some(b) = &leg.best_ineligible {
+            let _ = writeln!(o, "  best remaining candidate, not eligible: {b}");
+        }
+        let _ = writeln!(o, "  conclusion: {}", leg.conclusion);
+    }
+    o
 }
 
 /// Which walker a trial's swings are diagnosed against.

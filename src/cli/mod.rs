@@ -9,6 +9,7 @@ mod fit;
 mod gait;
 mod inverse;
 mod joint;
+mod joint_report;
 mod limit_cycle;
 mod merge;
 mod muscles;

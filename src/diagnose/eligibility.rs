@@ -5,7 +5,7 @@
 //! would need, but it is never chosen, neither by the single-step verdict nor as a
 //! step of the stepwise path.
 
-use crate::fit::{FitReport, Problem, Target, report_name, to_text_unit};
+use crate::fit::{FitReport, Problem, Target, near_bound, to_text_unit};
 
 /// Why a fitted candidate cannot be chosen.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,8 +105,14 @@ pub fn as_message<S: serde::Serializer>(r: &Option<Ineligible>, s: S) -> Result<
 /// effects from index `first_effect` on (those the diagnosis added: the model file's
 /// own effects are the user's choice), or None when every value is possible.
 pub fn check(p: &Problem, r: &FitReport, first_effect: usize) -> Option<Ineligible> {
+    check_at(p, &r.fitted, first_effect)
+}
+
+/// As [`check`], for the model `p` at the point `x` of its free parameters (a swing
+/// of a joint fit: its part of the joint optimum).
+pub fn check_at(p: &Problem, x: &[f64], first_effect: usize) -> Option<Ineligible> {
     let mut implausible = None;
-    for (i, f) in p.free.iter().enumerate() {
+    for (f, &value) in p.free.iter().zip(x) {
         let Target::Effect(e, k) = f.target else {
             continue;
         };
@@ -115,29 +121,35 @@ pub fn check(p: &Problem, r: &FitReport, first_effect: usize) -> Option<Ineligib
         }
         let effect = &p.effects[e].effect;
         let spec = &effect.params()[k];
-        let Some(est) = r.params.get(&report_name(p, i)) else {
-            continue;
-        };
         let several = effect.params().iter().filter(|q| q.free).count() > 1;
         let param = several.then(|| spec.name.clone());
-        let at_off = (est.value - spec.off).abs() <= 1e-6 * spec.scale.abs().max(1e-12);
-        if est.at_bound && !at_off {
-            return Some(Ineligible::AtBound {
-                effect: effect.name().to_string(),
-                param,
-                value: est.value,
-                unit: spec.unit,
-                plausible: spec.plausible,
-            });
+        let at_off = (value - spec.off).abs() <= 1e-6 * spec.scale.abs().max(1e-12);
+        let reason = |at_bound: bool| {
+            let (effect, unit, plausible) = (effect.name().to_string(), spec.unit, spec.plausible);
+            if at_bound {
+                Ineligible::AtBound {
+                    effect,
+                    param: param.clone(),
+                    value,
+                    unit,
+                    plausible,
+                }
+            } else {
+                Ineligible::Implausible {
+                    effect,
+                    param: param.clone(),
+                    value,
+                    unit,
+                    plausible,
+                }
+            }
+        };
+        if near_bound(f, value) && !at_off {
+            return Some(reason(true));
         }
-        if implausible.is_none() && est.implausible() {
-            implausible = Some(Ineligible::Implausible {
-                effect: effect.name().to_string(),
-                param,
-                value: est.value,
-                unit: spec.unit,
-                plausible: spec.plausible,
-            });
+        let [lo, hi] = spec.plausible;
+        if implausible.is_none() && !(lo..=hi).contains(&value) {
+            implausible = Some(reason(false));
         }
     }
     implausible

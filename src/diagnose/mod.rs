@@ -3,6 +3,7 @@
 
 pub mod eligibility;
 pub mod floor;
+pub mod joint;
 pub mod profile;
 pub mod resemblance;
 pub mod stats;

@@ -278,7 +278,7 @@ fn moved(
 
 /// The problem at the point `x` of its free parameters (so a refit starts there)
 /// without its effect `drop`.
-fn without_effect(p: &Problem, x: &[f64], drop: usize) -> Problem {
+pub(super) fn without_effect(p: &Problem, x: &[f64], drop: usize) -> Problem {
     let mut q = super::with_effect(p, x, p.effects[drop].effect.clone());
     q.effects.truncate(p.effects.len());
     q.free.truncate(p.free.len());

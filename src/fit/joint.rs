@@ -80,6 +80,7 @@ impl JointProblem {
         {
             return Err(JointError::SharedInitialState { name: name.clone() });
         }
+        // Each swing's shared parameters first, found by name, then its own.
         let mut ordered = Vec::with_capacity(swings.len());
         for mut p in swings {
             let mut free = Vec::with_capacity(p.free.len());
@@ -95,6 +96,32 @@ impl JointProblem {
                 free.push(f.clone());
             }
             free.extend(p.free.iter().filter(|f| !shared.contains(&f.name)).cloned());
+            p.free = free;
+            ordered.push(p);
+        }
+        let at: Vec<usize> = (0..shared.len()).collect();
+        Self::sharing(ordered, &at)
+    }
+
+    /// Tie `swings` together, every swing's free parameters in the same order: those
+    /// at the positions `shared` become one (none: the swings are fitted side by side
+    /// on one criterion), the others stay each swing's own.
+    pub fn sharing(swings: Vec<Problem>, shared: &[usize]) -> Result<Self, JointError> {
+        if swings.len() < 2 {
+            return Err(JointError::TooFewSwings {
+                count: swings.len(),
+            });
+        }
+        let mut ordered = Vec::with_capacity(swings.len());
+        for mut p in swings {
+            let mut free: Vec<FreeParam> = shared.iter().map(|&i| p.free[i].clone()).collect();
+            free.extend(
+                p.free
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| !shared.contains(i))
+                    .map(|(_, f)| f.clone()),
+            );
             p.free = free;
             ordered.push(p);
         }
@@ -242,6 +269,12 @@ pub struct JointReport {
     pub warnings: Vec<FitWarning>,
     #[serde(skip_serializing_if = "crate::model::Errata::is_empty")]
     pub thesis_errata: crate::model::Errata,
+    /// The optimum in the joint problem's order (each swing's part: `swing_x`).
+    #[serde(skip)]
+    pub fitted: Vec<f64>,
+    /// Each entry's standard error (None: not identifiable), in the same order.
+    #[serde(skip)]
+    pub stderr: Vec<Option<f64>>,
 }
 
 /// An estimate of free parameter `f` at `value` with standard error `stderr`.
@@ -378,6 +411,8 @@ pub fn fit_joint(problem: &JointProblem, method: Method) -> Result<JointReport, 
         converged: out.converged,
         warnings,
         thesis_errata: problem.swings[0].layout.errata.clone(),
+        fitted: x.clone(),
+        stderr: unc.stderr.clone(),
     };
     let finite =
         report.rms_deg.is_finite() && report.bic.is_finite() && x.iter().all(|v| v.is_finite());

@@ -1,0 +1,242 @@
+//! `walkcycle diagnose --stepwise --joint`: one story per leg. On synthetic swings
+//! that share a hidden effect (each swing its own toe-off state and noise) the joint
+//! path names the effect, recovers its size, and finds it helps every swing; on
+//! swings without one it adds nothing. On the real trials in the repository (the
+//! Vicon Plug-in Gait C3D, OpenSim's subject01) every leg's path validates against
+//! docs/diagnosis.schema.json and rests on no value at a bound or outside its
+//! plausible range.
+
+mod common;
+
+use serde_json::Value;
+use std::path::Path;
+use walkcycle::diagnose::DiagnoseOptions;
+use walkcycle::diagnose::joint::{LegPath, leg_path};
+use walkcycle::effects::{ActiveEffect, builtin, builtin_names};
+use walkcycle::fit::synthetic::Synthesis;
+
+const BIC_THRESHOLD: f64 = 10.0;
+
+/// Three trial-like swings of one subject: toe-off rates 4% apart, their own noise,
+/// the `hidden` effects in all of them.
+fn swings(hidden: &[(&str, f64)]) -> Vec<(String, walkcycle::fit::Problem)> {
+    [(1, 1.0), (2, 0.96), (3, 1.04)]
+        .into_iter()
+        .map(|(seed, rate)| {
+            let mut s = Synthesis::trial_like();
+            s.seed = seed;
+            s.samples = 44;
+            s.gait.qdot0_rad_s = s.gait.qdot0_rad_s.map(|v| v * rate);
+            s.effects = hidden
+                .iter()
+                .map(|(n, v)| ActiveEffect::with_value(builtin(n).unwrap(), *v).unwrap())
+                .collect();
+            (format!("synthetic {seed}"), s.baseline_problem().unwrap())
+        })
+        .collect()
+}
+
+fn joint(hidden: &[(&str, f64)]) -> LegPath {
+    let candidates: Vec<_> = builtin_names().into_iter().filter_map(builtin).collect();
+    let options = DiagnoseOptions {
+        noise_deg: Some(0.4),
+        ..Default::default()
+    };
+    leg_path("all", swings(hidden), &candidates, &options, 2, &|| {}).unwrap()
+}
+
+#[test]
+fn a_hidden_effect_shared_by_the_swings_is_named_jointly_with_its_size() {
+    let leg = joint(&[("knee_viscosity", 0.5)]);
+    assert_eq!(leg.swings.len(), 3);
+    assert!(
+        !leg.path.is_empty() && leg.path[0].effect == "knee_viscosity",
+        "{}",
+        leg.conclusion
+    );
+    let step = &leg.path[0];
+    assert!(step.delta_bic < -BIC_THRESHOLD, "{step:?}");
+    assert_eq!(step.swings_helped, 3, "{step:?}");
+    assert_eq!(step.swing_rms_deg_after.len(), 3);
+    // One value for the subject, recovered from all swings together.
+    let b = &leg.final_params["knee_viscosity"]["b3_extra"];
+    let se = b.stderr.expect("identifiable from three swings");
+    assert!(
+        (b.value - 0.5).abs() < 0.15 && (b.value - 0.5).abs() < 4.0 * se,
+        "{b:?}"
+    );
+    // The error falls to the noise, and every swing is better for the effect.
+    assert!(leg.final_rms_deg <= 1.25 * 0.4, "{}", leg.conclusion);
+    assert!(leg.explained, "{}", leg.conclusion);
+    let c = leg
+        .consistency
+        .iter()
+        .find(|c| c.effect == "knee_viscosity")
+        .expect("the final model's effect is checked");
+    assert!(c.needed && !c.dropped && c.swings_helped == 3, "{c:?}");
+    assert!(c.delta_bic_without > BIC_THRESHOLD, "{c:?}");
+    for (with, without) in leg.final_swing_rms_deg.iter().zip(&c.swing_rms_deg_without) {
+        assert!(with < without, "{with} vs {without}");
+    }
+}
+
+#[test]
+fn swings_without_a_hidden_effect_get_no_effect() {
+    let leg = joint(&[]);
+    assert!(leg.final_effects.is_empty(), "{}", leg.conclusion);
+    assert!(
+        leg.baseline_rms_deg <= 1.25 * 0.4,
+        "{}",
+        leg.baseline_rms_deg
+    );
+}
+
+fn repo(path: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(path)
+        .display()
+        .to_string()
+}
+
+/// The joint diagnosis document of a trial, and its text.
+fn diagnose_joint(trial: &[&str]) -> (Value, String) {
+    let mut args = vec!["diagnose"];
+    args.extend_from_slice(trial);
+    args.extend_from_slice(&[
+        "--leg",
+        "both",
+        "--stepwise",
+        "--joint",
+        "--max-effects",
+        "2",
+    ]);
+    let mut json_args = args.clone();
+    json_args.push("--json");
+    let (code, stdout, stderr) = common::cli(&json_args);
+    assert_eq!(code, 0, "{stderr}\n{stdout}");
+    let doc: Value = serde_json::from_str(&stdout).unwrap();
+    (doc, stderr)
+}
+
+fn check(trial: &[&str], swings_per_leg: &[(&str, usize)]) {
+    let (d, _) = diagnose_joint(trial);
+    let text = std::fs::read_to_string(repo("docs/diagnosis.schema.json")).unwrap();
+    let validator = jsonschema::draft202012::new(&serde_json::from_str(&text).unwrap()).unwrap();
+    let errors: Vec<String> = validator.iter_errors(&d).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(d["schema"], "walkcycle.joint_diagnosis/1");
+    let legs = d["legs"].as_array().unwrap();
+    let found: Vec<(&str, usize)> = legs
+        .iter()
+        .map(|l| {
+            (
+                l["leg"].as_str().unwrap(),
+                l["swings"].as_array().unwrap().len(),
+            )
+        })
+        .collect();
+    for want in swings_per_leg {
+        assert!(found.contains(want), "{found:?}");
+    }
+    for leg in legs {
+        let name = leg["leg"].as_str().unwrap();
+        let n = leg["swings"].as_array().unwrap().len();
+        // A subject's story is physics: no step and no final value at a bound (other
+        // than an effect's off value, 0) or outside its plausible range.
+        let mut all_params = vec![&leg["final_params"]];
+        for s in leg["path"].as_array().unwrap() {
+            assert!(
+                s["delta_bic"].as_f64().unwrap() < -BIC_THRESHOLD,
+                "{name}: {s}"
+            );
+            assert_eq!(s["swing_rms_deg_after"].as_array().unwrap().len(), n);
+            assert!(s["swings_helped"].as_u64().unwrap() as usize <= n);
+            all_params.push(&s["params"]);
+        }
+        for params in all_params {
+            for (effect, ps) in params.as_object().unwrap() {
+                for (p, e) in ps.as_object().unwrap() {
+                    let v = e["value"].as_f64().unwrap();
+                    let [lo, hi] = [0, 1].map(|i| e["plausible"][i].as_f64().unwrap());
+                    assert!((lo..=hi).contains(&v), "{name}: {effect}.{p} = {v}");
+                    assert!(
+                        !e["at_bound"].as_bool().unwrap() || v == 0.0,
+                        "{name}: {effect}.{p} = {v} at its bound"
+                    );
+                }
+            }
+        }
+        let base = leg["baseline_rms_deg"].as_f64().unwrap();
+        let fin = leg["final_rms_deg"].as_f64().unwrap();
+        assert!(fin <= base, "{name}: {fin} > {base}");
+        // Every effect of the final model is checked swing by swing and needed.
+        let finals = common::strings(&leg["final_effects"]);
+        for effect in &finals {
+            let c = leg["consistency"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["effect"] == *effect && !c["dropped"].as_bool().unwrap())
+                .unwrap_or_else(|| panic!("{name}: no consistency for {effect}"));
+            assert!(c["needed"].as_bool().unwrap(), "{name}: {c}");
+            assert!(c["swings_helped"].as_u64().unwrap() >= 1, "{name}: {c}");
+        }
+        assert_eq!(
+            leg["final_swing_rms_deg"].as_array().unwrap().len(),
+            n,
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn the_vicon_trial_gets_one_physical_story_per_leg() {
+    let c3d = repo("data/c3d/Vicon_analysis.c3d");
+    check(&["--data", &c3d], &[("left", 2), ("right", 3)]);
+}
+
+#[test]
+fn the_opensim_subject_gets_one_physical_story_per_leg() {
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    check(
+        &["--data", &ik, "--grf", &grf],
+        &[("left", 2), ("right", 2)],
+    );
+}
+
+#[test]
+fn the_text_prints_each_legs_path_with_per_swing_errors_and_consistency() {
+    let ik = repo("data/opensim/subject01/subject01_walk_IK.mot");
+    let grf = repo("data/opensim/subject01/subject01_walk_grf.mot");
+    let (code, stdout, stderr) = common::cli(&[
+        "diagnose",
+        "--data",
+        &ik,
+        "--grf",
+        &grf,
+        "--leg",
+        "both",
+        "--stepwise",
+        "--joint",
+        "--max-effects",
+        "1",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    for leg in ["left", "right"] {
+        assert!(
+            stdout.contains(&format!("joint stepwise path, {leg} leg: 2 swings")),
+            "{stdout}"
+        );
+    }
+    assert!(
+        stdout.contains("sw 1") && stdout.contains("sw 2"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("walker for "), "{stdout}");
+    assert_eq!(stdout.matches("conclusion: ").count(), 2, "{stdout}");
+    // --joint belongs to the stepwise path.
+    let (code, _, stderr) = common::cli(&["diagnose", "--data", &ik, "--joint"]);
+    assert_ne!(code, 0);
+    assert!(stderr.contains("--stepwise"), "{stderr}");
+}
