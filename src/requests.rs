@@ -24,7 +24,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub mod inverse;
+pub mod joint;
 pub mod muscles;
+pub mod muscles_json;
+mod options;
 pub mod simulate;
 pub mod trial_batch;
 pub use inverse::{InverseDynamicsRequest, InverseSwing, run_inverse_dynamics};
@@ -549,7 +552,7 @@ impl FitRequest {
         );
         p.bodies = self.model.bodies.clone();
         p.data_warnings = data_warnings;
-        p.budget = self.budget;
+        p.budget = self.budget.clone();
         if self.anchor_toe_off {
             // The toe-off angle: as given, or else the one the first sample implies.
             if !self.model.param_given("toe_off_angle") {

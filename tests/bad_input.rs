@@ -165,6 +165,27 @@ fn a_stepwise_diagnosis_ends_within_its_budget() {
     assert_eq!(e.kind, RequestErrorKind::Budget, "{e}");
 }
 
+#[test]
+fn a_cancelled_stepwise_diagnosis_stops_at_its_next_evaluation() {
+    let _one_at_a_time = timed();
+    // The Python package's Ctrl-C: the switch is flipped from another thread while the
+    // stepwise path (about 1.4 s on an idle machine, budget 60 s) runs.
+    let mut req = FitRequest::new(ModelConfig::default(), trial2());
+    req.diagnosis.stepwise_max_effects = Some(3);
+    let cancel = req.budget.cancel.clone();
+    let flip = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(200));
+        cancel.cancel();
+    });
+    let started = Instant::now();
+    let r = run_diagnosis(&req, &|| {});
+    let took = started.elapsed();
+    flip.join().unwrap();
+    assert!(within_budget(took, 0.2), "took {took:?}");
+    let e = r.err().expect("cancelled after 0.2 s of a longer path");
+    assert_eq!(e.kind, RequestErrorKind::Budget, "{e}");
+}
+
 /// A model file with `n` bodies on each leg.
 fn bodies_model(n: usize) -> PathBuf {
     let bodies: Vec<String> = (0..n)

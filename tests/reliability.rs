@@ -405,6 +405,7 @@ fn a_fit_and_a_diagnosis_end_with_budget_exhausted() {
     req.budget = Budget {
         max_seconds: 60.0,
         max_evaluations: 5,
+        ..Budget::default()
     };
     let e = run_fit(&req).err().expect("5 evaluations are not enough");
     assert_eq!(e.kind, RequestErrorKind::Budget, "{e}");

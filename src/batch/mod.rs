@@ -334,7 +334,7 @@ impl TrialMeters {
         let mut m = self.0.lock().unwrap_or_else(|e| e.into_inner());
         Some(
             m.entry(file.path.clone())
-                .or_insert_with(|| Meter::start(template.budget))
+                .or_insert_with(|| Meter::start(template.budget.clone()))
                 .clone(),
         )
     }

@@ -2,23 +2,18 @@
 
 use std::fmt::Write as _;
 
-use serde_json::{Value, json};
-
 use super::fit::FitArgs;
 use super::swings::trial_files;
-use crate::batch::{BatchFile, expand_inputs, file_request, trial_list};
-use crate::fit::joint::{JointProblem, JointReport, fit_joint};
+use crate::batch::{BatchFile, expand_inputs, trial_list};
+use crate::fit::joint::JointReport;
 use crate::fit::to_text_unit;
 use crate::requests::FitRequest;
-
-/// The JSON schema of a joint fit.
-pub const SCHEMA: &str = "walkcycle.fit_joint/1";
+use crate::requests::joint::run_joint_fit;
 
 pub fn run(a: &FitArgs, mut template: FitRequest) -> Result<i32, String> {
     for (flag, given) in [
         ("--out", a.out.is_some()),
         ("--report", a.report.is_some()),
-        ("--add", !a.add.is_empty()),
         ("--out-dir", a.input.batch.out_dir.is_some()),
         ("--shard", a.input.batch.shard.is_some()),
     ] {
@@ -46,41 +41,13 @@ pub fn run(a: &FitArgs, mut template: FitRequest) -> Result<i32, String> {
     if let Some(list) = &a.input.batch.trials {
         files.extend(trial_list(list).map_err(|e| format!("--trials: {e}"))?);
     }
-    let problems = files
-        .iter()
-        .map(|f| file_request(&template, f).problem())
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| e.flag_text())?;
-    let problem = JointProblem::new(problems, &template.free).map_err(|e| e.to_string())?;
-    let report = fit_joint(&problem, template.method).map_err(|e| e.to_string())?;
+    let (report, doc) = run_joint_fit(&template, &files).map_err(|e| e.flag_text())?;
     if a.json {
-        super::print_json(&document(&report, &files, &template)?)?;
+        super::print_json(&doc)?;
     } else {
         print!("{}", text(&report, &files));
     }
     Ok(0)
-}
-
-/// The JSON document (schema [`SCHEMA`]).
-fn document(report: &JointReport, files: &[BatchFile], req: &FitRequest) -> Result<Value, String> {
-    let mut v = serde_json::to_value(report).map_err(|e| e.to_string())?;
-    v["schema"] = json!(SCHEMA);
-    v["method"] = json!(req.method.name());
-    for (swing, file) in v["swings"]
-        .as_array_mut()
-        .ok_or("a joint report has swings")?
-        .iter_mut()
-        .zip(files)
-    {
-        swing["input"] = serde_json::to_value(file).map_err(|e| e.to_string())?;
-        swing["added_mass"] = json!(
-            req.added_mass
-                .iter()
-                .chain(&file.added_mass)
-                .collect::<Vec<_>>()
-        );
-    }
-    Ok(v)
 }
 
 /// The report as text, angles in degrees.

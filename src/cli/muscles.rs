@@ -5,6 +5,7 @@ use super::args::ModelArgs;
 use super::swings::TrialArgs;
 use crate::requests::inverse::cutoff;
 use crate::requests::muscles::{MusclesOutcome, MusclesRequest, run_muscles};
+use crate::requests::muscles_json::max_delay_s;
 use clap::Args;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -94,13 +95,8 @@ pub fn request(a: &MusclesArgs) -> Result<MusclesRequest, String> {
     req.settings.envelope_hz = a.envelope_hz;
     req.settings.onset_fraction = a.onset_fraction;
     req.search.onset_fraction = a.onset_fraction;
-    if !(a.max_delay_ms.is_finite() && (0.0..=500.0).contains(&a.max_delay_ms)) {
-        return Err(format!(
-            "--max-delay-ms {}: allowed 0 to 500 ms",
-            a.max_delay_ms
-        ));
-    }
-    req.search.max_delay_s = a.max_delay_ms / 1000.0;
+    req.search.max_delay_s =
+        max_delay_s(a.max_delay_ms).map_err(|e| format!("--max-delay-ms {e}"))?;
     Ok(req)
 }
 

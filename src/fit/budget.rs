@@ -2,7 +2,7 @@
 //! of model evaluations or a wall-clock time, whichever comes first, and says so.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use thiserror::Error;
@@ -18,12 +18,14 @@ pub const DEFAULT_MAX_EVALUATIONS: usize = 100_000;
 pub const MAX_SECONDS_LIMIT: f64 = 86_400.0;
 
 /// How much work a fit or a diagnosis may do.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct Budget {
     /// Wall-clock time, s (a diagnosis: for the baseline and every candidate together).
     pub max_seconds: f64,
     /// Model evaluations of one fit.
     pub max_evaluations: usize,
+    /// Stops the work from outside before the limits are reached (a caller's Ctrl-C).
+    pub cancel: Cancel,
 }
 
 impl Default for Budget {
@@ -31,7 +33,44 @@ impl Default for Budget {
         Self {
             max_seconds: DEFAULT_MAX_SECONDS,
             max_evaluations: DEFAULT_MAX_EVALUATIONS,
+            cancel: Cancel::default(),
         }
+    }
+}
+
+/// The limits only: a batch's settings digest is taken over this text, and a request
+/// cancelled or not is the same request.
+impl std::fmt::Debug for Budget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Budget")
+            .field("max_seconds", &self.max_seconds)
+            .field("max_evaluations", &self.max_evaluations)
+            .finish()
+    }
+}
+
+/// A switch that ends a fit or a diagnosis from another thread (the Python package
+/// flips it on Ctrl-C): clones share it, and once it is flipped every meter of the
+/// budget counts as exhausted at its next model evaluation, so the work stops within
+/// one simulation.
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    /// Ask the work to stop.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// Switches are equal when they are the same switch.
+impl PartialEq for Cancel {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
     }
 }
 
@@ -89,9 +128,9 @@ impl Meter {
     pub fn start(budget: Budget) -> Self {
         let started = Instant::now();
         Self {
+            deadline: started + Duration::from_secs_f64(budget.max_seconds),
             budget,
             started,
-            deadline: started + Duration::from_secs_f64(budget.max_seconds),
             evaluations: Arc::default(),
             charging: true,
         }
@@ -138,13 +177,12 @@ impl Meter {
         }
         let evaluations = self.evaluations.load(Ordering::Relaxed);
         let now = Instant::now();
-        (evaluations > self.budget.max_evaluations || now >= self.deadline).then(|| {
-            BudgetExhausted {
-                evaluations,
-                seconds: (now - self.started).as_secs_f64(),
-                max_evaluations: self.budget.max_evaluations,
-                max_seconds: self.budget.max_seconds,
-            }
+        let spent = evaluations > self.budget.max_evaluations || now >= self.deadline;
+        (spent || self.budget.cancel.is_cancelled()).then(|| BudgetExhausted {
+            evaluations,
+            seconds: (now - self.started).as_secs_f64(),
+            max_evaluations: self.budget.max_evaluations,
+            max_seconds: self.budget.max_seconds,
         })
     }
 }

@@ -260,7 +260,7 @@ impl JointProblem {
     /// The same problem with every swing counting against one deadline (the first
     /// swing's budget: the request's), each swing its own count of evaluations.
     fn metered(&self) -> Self {
-        let meter = Meter::start(self.swings[0].budget);
+        let meter = Meter::start(self.swings[0].budget.clone());
         Self {
             swings: self.swings.iter().map(|p| p.within(&meter)).collect(),
             shared: self.shared,

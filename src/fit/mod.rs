@@ -17,8 +17,8 @@ pub mod table3;
 
 pub(crate) use budget::Meter;
 pub use budget::{
-    Budget, BudgetExhausted, BudgetOutOfRange, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_SECONDS,
-    MAX_SECONDS_LIMIT,
+    Budget, BudgetExhausted, BudgetOutOfRange, Cancel, DEFAULT_MAX_EVALUATIONS,
+    DEFAULT_MAX_SECONDS, MAX_SECONDS_LIMIT,
 };
 pub use error::{FitError, FitWarning, ProblemError};
 pub use optimize::{LeastSquares, Outcome, cost, levenberg_marquardt, nelder_mead};

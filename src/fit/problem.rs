@@ -405,7 +405,7 @@ impl Problem {
     pub(crate) fn metered(&self) -> Problem {
         let meter = match &self.meter {
             Some(m) => m.next_fit(),
-            None => Meter::start(self.budget),
+            None => Meter::start(self.budget.clone()),
         };
         Problem {
             meter: Some(meter),

@@ -2,7 +2,8 @@
 //! answered with the document `walkcycle inverse-dynamics --json` prints and
 //! `wc_inverse_dynamics_json` returns (schema walkcycle.inverse_dynamics/1).
 
-use super::{RequestError, RequestErrorKind, model_from_toml_text, parse_added_mass};
+use super::options::{model_option, options_object, text as option_text};
+use super::{RequestError, RequestErrorKind, parse_added_mass};
 use crate::config::ModelConfig;
 use crate::data::events::EventSource;
 use crate::data::swings::{complete_swings, swing_measurement};
@@ -80,32 +81,9 @@ impl InverseDynamicsRequest {
     }
 
     fn from_json_text(data: &Path, options_json: Option<&str>) -> Result<Self, String> {
-        let v: Value = match options_json {
-            Some(t) if !t.trim().is_empty() => {
-                serde_json::from_str(t).map_err(|e| format!("options JSON: {e}"))?
-            }
-            _ => json!({}),
-        };
-        let obj = v.as_object().ok_or("options JSON must be an object")?;
-        if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
-            return Err(format!(
-                "options JSON: unknown key '{k}' (known: {})",
-                KEYS.join(", ")
-            ));
-        }
-        let text = |key: &str| -> Result<Option<&str>, String> {
-            obj.get(key)
-                .map(|x| {
-                    x.as_str()
-                        .ok_or(format!("options JSON: {key} must be a string"))
-                })
-                .transpose()
-        };
-        let model = match text("model_toml")? {
-            Some(t) => model_from_toml_text(t).map_err(|e| e.message)?,
-            None => ModelConfig::default(),
-        };
-        let mut r = Self::new(model, data.to_path_buf());
+        let obj = options_object(options_json, KEYS)?;
+        let text = |key: &str| option_text(&obj, key);
+        let mut r = Self::new(model_option(&obj)?, data.to_path_buf());
         if let Some(a) = obj.get("added_mass") {
             r.added_mass = a
                 .as_array()
