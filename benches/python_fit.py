@@ -36,7 +36,7 @@ def main():
     # off the GIL), and parsing the document.
     import json
     from walkcycle import _walkcycle as native
-    text = native.fit_json(TRIAL02)
+    text = native.request_json("fit", TRIAL02)
 
     def best(f, n=2000):
         out = []

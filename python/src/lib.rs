@@ -19,9 +19,13 @@ use std::sync::mpsc;
 use std::time::Duration;
 use walkcycle::batch::{self, BatchFile, BatchKind};
 use walkcycle::config::ModelConfig;
+use walkcycle::data::emg::{EmgMapError, assign, parse_emg_map, read_emg_table};
 use walkcycle::data::swings::swing_measurement;
 use walkcycle::data::{Measurement, read_swings, write_measurement_csv};
+use walkcycle::fit::Cancel;
 use walkcycle::model::{PARAM_TABLE, Params};
+use walkcycle::requests::joint::run_joint_fit;
+use walkcycle::requests::muscles::{MusclesRequest, run_muscles};
 use walkcycle::requests::simulate::{SimulateRequest, gait_by_name, run_simulation};
 use walkcycle::requests::trial_batch::{TrialInput, legs, trial_batch_files};
 use walkcycle::requests::{
@@ -87,11 +91,13 @@ fn request_error(e: RequestError) -> PyErr {
 }
 
 /// Run `work` on a thread of its own with the GIL released, waking every 50 ms to let
-/// Python handle signals: Ctrl-C raises KeyboardInterrupt at once (the computation
-/// then ends in the background within its budget and its result is dropped). A panic
-/// is caught and raised as WalkcycleError.
+/// Python handle signals. On Ctrl-C (any signal handler that raises) the request's
+/// `cancel` switch is flipped, so the fit or diagnosis stops at its next model
+/// evaluation; the worker is given [`CANCEL_WAIT`] to end, and KeyboardInterrupt is
+/// raised. A panic is caught and raised as WalkcycleError.
 fn detached<T: Send + 'static>(
     py: Python<'_>,
+    cancel: Option<Cancel>,
     work: impl FnOnce() -> Result<T, PyErrText> + Send + 'static,
 ) -> PyResult<T> {
     let (tx, rx) = mpsc::channel();
@@ -114,7 +120,16 @@ fn detached<T: Send + 'static>(
         rx = back;
         match got {
             Ok(out) => return out.map_err(PyErrText::into_py),
-            Err(mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Err(interrupt) = py.check_signals() {
+                    if let Some(c) = &cancel {
+                        c.cancel();
+                        // Its result, if any, is dropped: the caller asked to stop.
+                        let _ = py.detach(move || rx.recv_timeout(CANCEL_WAIT).is_ok());
+                    }
+                    return Err(interrupt);
+                }
+            }
             Err(mpsc::RecvTimeoutError::Disconnected) => {
                 return Err(WalkcycleError::new_err(
                     "internal error: the worker vanished",
@@ -123,6 +138,10 @@ fn detached<T: Send + 'static>(
         }
     }
 }
+
+/// How long a cancelled request is given to end before the interrupt is raised (it
+/// ends within one model evaluation, milliseconds).
+const CANCEL_WAIT: Duration = Duration::from_secs(2);
 
 /// A failure made off the GIL, raised once the GIL is back.
 enum PyErrText {
@@ -353,43 +372,91 @@ fn request(
     Ok(req)
 }
 
+/// A unit enum's serialised name (`left`, `hip_flexors`).
+fn name_of(v: impl serde::Serialize) -> String {
+    match serde_json::to_value(v) {
+        Ok(Value::String(s)) => s,
+        other => format!("{other:?}"),
+    }
+}
+
 fn pretty(v: &impl serde::Serialize) -> Result<String, PyErrText> {
     serde_json::to_string_pretty(v).map_err(|e| PyErrText::Internal(e.to_string()))
 }
 
-/// Fit: the JSON document `walkcycle fit --json` prints.
+/// A fit (`kind` "fit") or a diagnosis ("diagnose"): the JSON document `walkcycle fit
+/// --json` or `walkcycle diagnose --json` prints. Ctrl-C cancels it.
 #[pyfunction]
-#[pyo3(signature = (data, model=None, options_json=None, swing=None, trial=None))]
-fn fit_json(
+#[pyo3(signature = (kind, data, model=None, options_json=None, swing=None, trial=None))]
+fn request_json(
     py: Python<'_>,
+    kind: &str,
     data: Data<'_>,
     model: Option<PyRef<'_, Model>>,
     options_json: Option<&str>,
     swing: Option<usize>,
     trial: Option<HashMap<String, String>>,
 ) -> PyResult<String> {
-    let req = request(model.as_deref(), data, options_json, swing, trial, false)?;
-    detached(py, move || {
-        let out = run_fit(&req)?;
-        pretty(&fit_document(&req, &out))
+    let diagnosis = batch_kind(kind)? == BatchKind::Diagnose;
+    let req = request(
+        model.as_deref(),
+        data,
+        options_json,
+        swing,
+        trial,
+        diagnosis,
+    )?;
+    let cancel = req.budget.cancel.clone();
+    detached(py, Some(cancel), move || {
+        if diagnosis {
+            pretty(&run_diagnosis(&req, &|| {})?.1)
+        } else {
+            pretty(&fit_document(&req, &run_fit(&req)?))
+        }
     })
 }
 
-/// Diagnose: the JSON document `walkcycle diagnose --json` prints.
+/// One fit of many swings (batch files, JSON), the `free` parameters of the options
+/// shared: the document `walkcycle fit --joint --json` prints. Ctrl-C cancels it.
 #[pyfunction]
-#[pyo3(signature = (data, model=None, options_json=None, swing=None, trial=None))]
-fn diagnose_json(
+#[pyo3(signature = (files_json, model=None, options_json=None, trial=None))]
+fn joint_fit_json(
     py: Python<'_>,
-    data: Data<'_>,
+    files_json: &str,
     model: Option<PyRef<'_, Model>>,
     options_json: Option<&str>,
-    swing: Option<usize>,
     trial: Option<HashMap<String, String>>,
 ) -> PyResult<String> {
-    let req = request(model.as_deref(), data, options_json, swing, trial, true)?;
-    detached(py, move || {
-        let (_, d) = run_diagnosis(&req, &|| {})?;
-        pretty(&d)
+    let files = batch_files(files_json)?;
+    let template = batch_template(model.as_deref(), options_json, trial, false)?;
+    let cancel = template.budget.cancel.clone();
+    detached(py, Some(cancel), move || {
+        let (_, doc) = run_joint_fit(&template, &files)?;
+        pretty(&doc)
+    })
+}
+
+/// Muscles against torques: the JSON document `walkcycle muscles --json` prints, with
+/// the options of [`MusclesRequest::from_json`] and the trial dict's reading options.
+#[pyfunction]
+#[pyo3(signature = (path, model=None, options_json=None, trial=None))]
+fn muscles_json(
+    py: Python<'_>,
+    path: PathBuf,
+    model: Option<PyRef<'_, Model>>,
+    options_json: Option<&str>,
+    trial: Option<HashMap<String, String>>,
+) -> PyResult<String> {
+    let mut req = MusclesRequest::from_json(&path, options_json).map_err(request_error)?;
+    if let Some(m) = model.as_deref() {
+        req.model = m.config.clone();
+    }
+    req.trial = trial_input(trial)?
+        .options()
+        .map_err(OptionError::new_err)?;
+    detached(py, None, move || {
+        let (doc, _) = run_muscles(&req)?;
+        pretty(&doc)
     })
 }
 
@@ -408,7 +475,7 @@ fn inverse_dynamics_json(
     if let Some(m) = model.as_deref() {
         req.model = m.config.clone();
     }
-    detached(py, move || {
+    detached(py, None, move || {
         let (doc, _) = run_inverse_dynamics(&req)?;
         pretty(&doc)
     })
@@ -440,7 +507,7 @@ fn simulate<'py>(
     req.tau_hip_nm = tau_hip_nm;
     req.tau_knee_nm = tau_knee_nm;
     req.sample_dt_s = sample_dt_s;
-    let out = detached(py, move || {
+    let out = detached(py, None, move || {
         let out = run_simulation(&req)?;
         Ok((pretty(&out.summary)?, out.samples))
     })?;
@@ -479,21 +546,71 @@ fn simulate<'py>(
     Ok((summary, d))
 }
 
-/// A trial read and cut into swings: a dict of plain values and NumPy arrays.
+/// A trial read and cut into swings: a dict of plain values and NumPy arrays. Its
+/// analog channels (those no force plate uses; `emg_table`: a table's instead) with
+/// the muscle each is taken for (`emg`: a mapping), as `walkcycle muscles` takes them.
 #[pyfunction]
-#[pyo3(signature = (path, trial=None))]
+#[pyo3(signature = (path, trial=None, emg=None, emg_table=None))]
 fn read_trial<'py>(
     py: Python<'py>,
     path: PathBuf,
     trial: Option<HashMap<String, String>>,
+    emg: Option<String>,
+    emg_table: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = trial_input(trial)?
         .options()
         .map_err(OptionError::new_err)?;
+    let map = emg
+        .as_deref()
+        .map(parse_emg_map)
+        .transpose()
+        .map_err(|e| OptionError::new_err(e.to_string()))?;
     let p = path.clone();
-    let cut = detached(py, move || {
-        read_swings(&p, &options).map_err(|e| PyErrText::Data(e.to_string()))
+    let (cut, channels) = detached(py, None, move || {
+        let cut = read_swings(&p, &options).map_err(|e| PyErrText::Data(e.to_string()))?;
+        let channels = match &emg_table {
+            Some(table) => {
+                read_emg_table(table).map_err(|e| PyErrText::Option(format!("emg_table: {e}")))?
+            }
+            None => cut.trial.analog.clone(),
+        };
+        Ok((cut, channels))
     })?;
+    let (assigned, unused) = match assign(&channels, map.as_deref()) {
+        Ok(a) => a,
+        // A trial without analog channels simply has no EMG.
+        Err(EmgMapError::NoChannels) => (Vec::new(), Vec::new()),
+        Err(e) => return Err(OptionError::new_err(e.to_string())),
+    };
+    let analog = channels
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let a = PyDict::new(py);
+            a.set_item("label", &c.label)?;
+            a.set_item("description", &c.description)?;
+            a.set_item("unit", &c.unit)?;
+            a.set_item("rate_hz", c.rate_hz)?;
+            a.set_item("start_s", c.start_s)?;
+            a.set_item("values", PyArray1::from_slice(py, &c.values))?;
+            a.set_item("side", c.side.map(name_of))?;
+            match assigned.iter().find(|x| x.index == i) {
+                Some(x) => {
+                    a.set_item("leg", name_of(x.leg))?;
+                    a.set_item("muscle", name_of(x.muscle))?;
+                    a.set_item("why", &x.why)?;
+                }
+                None => {
+                    a.set_item("leg", py.None())?;
+                    a.set_item("muscle", py.None())?;
+                    let why = unused.iter().find(|u| u.channel == c.label);
+                    a.set_item("why", why.map(|u| u.why.as_str()))?;
+                }
+            }
+            Ok(a)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
     let t = &cut.trial;
     let d = PyDict::new(py);
     let text = |v: Value| serde_json::to_string(&v).expect("plain data");
@@ -539,6 +656,7 @@ fn read_trial<'py>(
         swings.push(w);
     }
     d.set_item("swings", swings)?;
+    d.set_item("analog", analog)?;
     Ok(d)
 }
 
@@ -575,10 +693,34 @@ fn trial_files(
         .options()
         .map_err(OptionError::new_err)?;
     let legs = legs(leg).map_err(OptionError::new_err)?;
-    detached(py, move || {
+    detached(py, None, move || {
         let files = trial_batch_files(&path, &options, &legs, swing).map_err(PyErrText::Data)?;
         pretty(&files)
     })
+}
+
+/// A batch's files from their JSON list.
+fn batch_files(files_json: &str) -> PyResult<Vec<BatchFile>> {
+    serde_json::from_str(files_json).map_err(|e| OptionError::new_err(format!("files: {e}")))
+}
+
+/// The request every file of a batch (or a joint fit) starts from: the model, the
+/// options, and how to read the trials.
+fn batch_template(
+    model: Option<&Model>,
+    options_json: Option<&str>,
+    trial: Option<HashMap<String, String>>,
+    diagnosis: bool,
+) -> PyResult<FitRequest> {
+    let mut template =
+        FitRequest::from_json_over(model_config(model), Path::new(""), options_json, diagnosis)
+            .map_err(request_error)?;
+    if let Some(t) = trial {
+        template.trial = trial_input(Some(t))?
+            .options()
+            .map_err(OptionError::new_err)?;
+    }
+    Ok(template)
 }
 
 fn batch_kind(kind: &str) -> PyResult<BatchKind> {
@@ -608,22 +750,16 @@ fn batch_shard(
     trial: Option<HashMap<String, String>>,
 ) -> PyResult<(String, Vec<(String, String)>)> {
     let kind = batch_kind(kind)?;
-    let files: Vec<BatchFile> = serde_json::from_str(files_json)
-        .map_err(|e| OptionError::new_err(format!("files: {e}")))?;
+    let files = batch_files(files_json)?;
     let shard = Shard::parse(&format!("{index}/{count}")).map_err(OptionError::new_err)?;
-    let mut template = FitRequest::from_json_over(
-        model_config(model.as_deref()),
-        Path::new(""),
+    let template = batch_template(
+        model.as_deref(),
         options_json,
+        trial,
         kind == BatchKind::Diagnose,
-    )
-    .map_err(request_error)?;
-    if let Some(t) = trial {
-        template.trial = trial_input(Some(t))?
-            .options()
-            .map_err(OptionError::new_err)?;
-    }
-    detached(py, move || {
+    )?;
+    let cancel = template.budget.cancel.clone();
+    detached(py, Some(cancel), move || {
         let documents = Mutex::new(Vec::new());
         let table = batch::run_batch(
             kind,
@@ -686,8 +822,9 @@ fn _walkcycle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(measurement_check, m)?)?;
     m.add_function(wrap_pyfunction!(swing_csv, m)?)?;
-    m.add_function(wrap_pyfunction!(fit_json, m)?)?;
-    m.add_function(wrap_pyfunction!(diagnose_json, m)?)?;
+    m.add_function(wrap_pyfunction!(request_json, m)?)?;
+    m.add_function(wrap_pyfunction!(joint_fit_json, m)?)?;
+    m.add_function(wrap_pyfunction!(muscles_json, m)?)?;
     m.add_function(wrap_pyfunction!(inverse_dynamics_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(read_trial, m)?)?;

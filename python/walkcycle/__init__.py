@@ -42,17 +42,21 @@ __all__ = [
     "Model",
     "Swing",
     "Trial",
+    "AnalogChannel",
     "Result",
     "Simulation",
     "FitResult",
     "Diagnosis",
     "InverseDynamics",
+    "JointFitResult",
+    "Muscles",
     "BatchResult",
     "read_trial",
     "simulate",
     "fit",
     "diagnose",
     "inverse_dynamics",
+    "muscles",
     "WalkcycleError",
     "OptionError",
     "BadDataError",
@@ -206,15 +210,48 @@ class Swing:
         return f"Swing({self.label!r}, {len(self)} samples)"
 
 
+class AnalogChannel:
+    """One analog channel of a trial (those no force plate uses: EMG among them), on
+    the trial's clock: ``values`` (NumPy, in ``unit`` as the file states it, ``V`` or
+    ``mV``; offsets and scales applied), ``rate_hz``, ``start_s`` (time of the first
+    sample, s) and :attr:`time_s`; the file's ``label``, ``description`` and ``side``
+    (its own side parameter, ``"left"``/``"right"`` or None); and the muscle group it is
+    taken for, as :func:`muscles` takes it: ``muscle`` (``"hip_flexors"``,
+    ``"hamstrings"``, ...) and ``leg``, or None, with ``why``."""
+
+    __slots__ = ("label", "description", "unit", "rate_hz", "start_s", "values", "side",
+                 "muscle", "leg", "why")
+
+    def __init__(self, d: Mapping[str, Any]):
+        for k in self.__slots__:
+            setattr(self, k, d[k])
+
+    @property
+    def time_s(self):
+        """The time of each sample on the trial's clock (s)."""
+        np = _np()
+        return self.start_s + np.arange(len(self.values)) / self.rate_hz
+
+    def __len__(self) -> int:
+        return len(self.values)
+
+    def __repr__(self) -> str:
+        taken = f", {self.leg} {self.muscle}" if self.muscle else ""
+        return (f"AnalogChannel({self.label!r}, {len(self)} samples at {self.rate_hz:g} Hz, "
+                f"{self.unit or 'no unit'}{taken})")
+
+
 class Trial:
     """A whole walking trial read by :func:`read_trial`: ``time_s`` (s), per leg
     (``legs["left"]``, ``legs["right"]``) the segment angles ``leg_rad``,
     ``thigh_rad``, ``shank_rad`` (rad, from the vertical) and ``valid``; the gait
     ``events`` (dicts with ``leg``, ``kind``, ``time_s``), ``subject`` segments where
     the markers give them, and ``swings`` (every swing, complete or not: see
-    ``Swing.defect``)."""
+    ``Swing.defect``). ``analog``: its analog channels besides the force plates'
+    (:class:`AnalogChannel`, EMG among them); ``emg``: those taken for a muscle."""
 
-    def __init__(self, d: Mapping[str, Any], path: str, leg: str, options: dict):
+    def __init__(self, d: Mapping[str, Any], path: str, leg: str, options: dict,
+                 emg: Optional[dict] = None):
         self.path = path
         self.format = json.loads(d["format"])
         self.rate_hz = d["rate_hz"]
@@ -227,6 +264,8 @@ class Trial:
         self.legs = d["legs"]
         self.leg = leg
         self._options = options
+        self._emg = emg or {}
+        self.analog = [AnalogChannel(c) for c in d["analog"]]
         self.swings = [
             Swing(s.get("time_s"), s.get("theta"), s.get("sigma"), s.get("phi"),
                   label=f"{path} swing {s['number']}", number=s["number"],
@@ -234,6 +273,11 @@ class Trial:
                   defect=s["defect"] or s.get("error"))
             for s in d["swings"]
         ]
+
+    @property
+    def emg(self) -> list:
+        """The analog channels taken for a muscle group (``muscle`` and ``leg`` set)."""
+        return [c for c in self.analog if c.muscle is not None]
 
     def complete_swings(self) -> list:
         """The swings a fit or diagnosis of the whole trial takes (those of ``leg``
@@ -254,7 +298,8 @@ def _trial_options(grf, events, markers, columns, angles) -> dict:
 
 def read_trial(path: PathLike, grf: Optional[PathLike] = None, leg: str = "both",
                events: Optional[str] = None, markers: Optional[str] = None,
-               columns: Optional[str] = None, angles: Optional[str] = None) -> Trial:
+               columns: Optional[str] = None, angles: Optional[str] = None,
+               emg: Optional[str] = None, emg_table: Optional[PathLike] = None) -> Trial:
     """Read a whole trial (C3D, OpenSim ``.mot``/``.sto``/``.trc``), find its gait
     events and cut its swings, as ``walkcycle swings`` does.
 
@@ -263,11 +308,19 @@ def read_trial(path: PathLike, grf: Optional[PathLike] = None, leg: str = "both"
     trial take); ``events``: ``"file"``, ``"force_plates"`` or ``"kinematics"``;
     ``markers``: a marker mapping ``left_hip=GTG,...``; ``columns``: OpenSim
     coordinate names ``KEY=COLUMN,...``; ``angles``: ``"markers"`` or
-    ``"plugin_gait"`` (C3D). Raises :class:`BadDataError` for a file that cannot be
-    read, :class:`OptionError` for a bad option."""
+    ``"plugin_gait"`` (C3D). ``emg``: which channel records which muscle,
+    ``"left.hip_flexors=EMG11,right.hamstrings=EMG4"`` (default: from the channels'
+    labels and descriptions); ``emg_table``: EMG from a CSV or Storage table on the
+    trial's clock instead of the trial's analog channels. :func:`muscles` of the trial
+    takes both. Raises :class:`BadDataError` for a file that cannot be read,
+    :class:`OptionError` for a bad option (an ``emg`` mapping naming a channel that
+    does not exist lists those that do)."""
     path = os.fspath(path)
     options = _trial_options(grf, events, markers, columns, angles)
-    return Trial(_native.read_trial(path, options), path, leg, options)
+    emg_options = {k: v for k, v in (("emg", emg), ("emg_table", emg_table)) if v is not None}
+    emg_table = None if emg_table is None else os.fspath(emg_table)
+    d = _native.read_trial(path, options, emg, emg_table)
+    return Trial(d, path, leg, options, {k: os.fspath(v) for k, v in emg_options.items()})
 
 
 class Result:
@@ -393,6 +446,35 @@ class InverseDynamics(Result):
         return out
 
 
+class JointFitResult(Result):
+    """A joint fit of many swings (schema walkcycle.fit_joint/1): ``shared`` (the
+    shared parameters, each ``value``, ``stderr``, ``unit``: SI) with
+    ``shared_names`` and ``shared_correlation``, ``rms_deg`` and ``bic`` over all
+    swings, ``swings`` (each its own toe-off state ``q0_rad``/``qdot0_rad_s``,
+    ``rms_deg``, ``samples``, and the ``input`` it came from), ``converged``."""
+
+
+class Muscles(Result):
+    """Muscles against torques (schema walkcycle.muscles/1): ``channels`` (``used``:
+    each channel taken, its ``leg``, ``muscle``, ``why``, ``unit``, ``rate_hz``;
+    ``unused`` with why), ``processing`` (band-pass, envelope, onset rule, delay
+    search), and per complete swing in ``swings`` its ``comparisons``: the active
+    torque of a joint action (``joint``, ``direction``; N m, the inverse-dynamics
+    remainder) against its muscle group's envelope (``muscle``, ``channel``), with
+    ``r`` at the best electromechanical ``delay_s`` and the onset/peak timing of both
+    in % of swing; ``across_swings`` summarises each action and muscle over the
+    swings. :meth:`comparisons` flattens them into rows."""
+
+    def comparisons(self) -> list:
+        """Every swing's comparisons as flat rows (dicts): the comparison's fields with
+        the swing's ``number`` and ``leg`` (ready for ``pandas.DataFrame``)."""
+        rows = []
+        for sw in self._doc["swings"]:
+            for c in sw["comparisons"]:
+                rows.append({"swing": sw["number"], "leg": sw["leg"], **c})
+        return rows
+
+
 class BatchResult:
     """A batch over files or a trial's swings: ``summary`` (the document the CLI
     writes as ``summary.json``; :meth:`summary_json` its exact text, :meth:`summary_csv`
@@ -459,10 +541,11 @@ def _fit_options(free, add, method, added_mass, fix_initial_state, anchor_toe_of
 
 
 def _diagnose_options(stepwise, added_mass, anchor_toe_off, noise_deg, filtered, max_effects,
-                      accept_implausible, time_offset_s, max_seconds, thesis_erratum) -> str:
+                      accept_implausible, time_offset_s, max_seconds, thesis_erratum,
+                      thesis_walker=False) -> str:
     """A diagnosis's options JSON (the keys of wc_diagnose_options_json)."""
     return _options(noise_deg=noise_deg, filtered=filtered, stepwise=stepwise,
-                    max_effects=max_effects,
+                    max_effects=max_effects, thesis_walker=thesis_walker,
                     **_common(added_mass, anchor_toe_off, accept_implausible, time_offset_s,
                               max_seconds, thesis_erratum))
 
@@ -477,7 +560,7 @@ def _whole_trial(data) -> Optional[tuple]:
     return None
 
 
-def _run(kind: str, native_call, data, model, options: str, leg: str, swing):
+def _run(kind: str, data, model, options: str, leg: str, swing):
     trial = _whole_trial(data)
     if trial is not None:
         path, trial_leg, topts = trial
@@ -486,11 +569,32 @@ def _run(kind: str, native_call, data, model, options: str, leg: str, swing):
         return BatchResult(table, dict(docs))
     if isinstance(data, Swing):
         d, number, topts = data._data()
-        return native_call(d, _native_model(model), options, number, topts)
+        return _native.request_json(kind, d, _native_model(model), options, number, topts)
     if isinstance(data, (str, os.PathLike)):
-        return native_call(os.fspath(data), _native_model(model), options, None, None)
+        return _native.request_json(kind, os.fspath(data), _native_model(model), options, None,
+                                    None)
     raise OptionError(
         f"data: expected a CSV path, a trial path, a Trial or a Swing, got {type(data).__name__}")
+
+
+def _joint_files(data, leg: str, swing) -> tuple:
+    """The swings of a joint fit as batch files (JSON) and the trials' reading
+    options, as ``walkcycle fit --joint --data ...`` collects them: every complete
+    swing of each trial (or swing ``swing``), each CSV file as it is."""
+    if isinstance(data, Trial):
+        items, topts = [data.path], data._options
+        leg = data.leg if leg == "both" else leg
+    elif isinstance(data, (str, os.PathLike)):
+        items, topts = [os.fspath(data)], {}
+    else:
+        items, topts = [os.fspath(p) for p in data], {}
+    files = []
+    for f in json.loads(_native.expand_inputs(items)):
+        if _native.is_trial_path(f["path"]):
+            files += json.loads(_native.trial_files(f["path"], leg, swing, topts))
+        else:
+            files.append(f)
+    return json.dumps(files), topts
 
 
 def fit(data, free: Union[str, Iterable[str], None] = None,
@@ -499,7 +603,7 @@ def fit(data, free: Union[str, Iterable[str], None] = None,
         anchor_toe_off: bool = False, accept_implausible: bool = False,
         time_offset_s: float = 0.0, max_seconds: float = 60.0,
         thesis_erratum: Iterable[str] = (), leg: str = "both",
-        swing: Optional[int] = None):
+        swing: Optional[int] = None, joint: bool = False):
     """Fit the model's toe-off state (and the ``free`` parameters) to a measured
     swing: the same request as ``walkcycle fit``.
 
@@ -535,6 +639,13 @@ def fit(data, free: Union[str, Iterable[str], None] = None,
     thesis_erratum
         Errors of the thesis's program to reproduce (``["stance_gravity"]``; not
         physics).
+    joint
+        One fit of many swings, as ``walkcycle fit --joint``: ``data`` a trial (every
+        complete swing of ``leg``), or a list of CSV and trial paths (glob patterns
+        expanded as the CLI expands them); the ``free`` parameters (the subject's:
+        ``M2_frac``, ``M3_frac``, ``b3``, ``added_mass_scale``) are shared by all swings,
+        each swing keeps its own toe-off state. Returns a :class:`JointFitResult`
+        (``walkcycle fit --joint --json``'s document); ``add`` is refused.
 
     Returns a :class:`FitResult` (``to_dict()`` is ``walkcycle fit --json``'s
     document). Raises :class:`BadDataError`, :class:`ImplausibleDataError`,
@@ -542,7 +653,10 @@ def fit(data, free: Union[str, Iterable[str], None] = None,
     """
     options = _fit_options(free, add, method, added_mass, fix_initial_state, anchor_toe_off,
                            accept_implausible, time_offset_s, max_seconds, thesis_erratum)
-    out = _run("fit", _native.fit_json, data, model, options, leg, swing)
+    if joint:
+        files, topts = _joint_files(data, leg, swing)
+        return JointFitResult(_native.joint_fit_json(files, _native_model(model), options, topts))
+    out = _run("fit", data, model, options, leg, swing)
     return out if isinstance(out, BatchResult) else FitResult(out)
 
 
@@ -552,7 +666,7 @@ def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
              max_effects: Optional[int] = None, accept_implausible: bool = False,
              time_offset_s: float = 0.0, max_seconds: float = 60.0,
              thesis_erratum: Iterable[str] = (), leg: str = "both",
-             swing: Optional[int] = None):
+             swing: Optional[int] = None, thesis_walker: bool = False):
     """Diagnose a measured swing: fit the baseline and every candidate effect and say
     which physical effect is missing, as ``walkcycle diagnose`` does.
 
@@ -570,17 +684,25 @@ def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
     filtered
         The angles are filtered (inverse kinematics, Plug-in Gait): the marker-angle
         floor.
+    thesis_walker
+        A swing of a trial whose markers or model give joint centres is diagnosed
+        against the walker scaled to the subject (``L`` and ``L1_frac`` from the
+        joint centres; the document's ``subject_walker`` says which), unless the model
+        sets them; ``thesis_walker=True`` keeps the model's walker (the CLI's
+        ``--thesis-walker``).
     model, added_mass, anchor_toe_off, accept_implausible, time_offset_s, max_seconds,
     thesis_erratum
-        As for :func:`fit`; ``max_seconds`` covers the baseline and every candidate.
+        As for :func:`fit`; ``max_seconds`` covers the baseline and every candidate
+        (for a whole trial: all its swings together). Ctrl-C stops it at once
+        (``KeyboardInterrupt``).
 
     Returns a :class:`Diagnosis` (``to_dict()`` is ``walkcycle diagnose --json``'s
     document) or, for a whole trial, a :class:`BatchResult`.
     """
     options = _diagnose_options(stepwise, added_mass, anchor_toe_off, noise_deg, filtered,
                                 max_effects, accept_implausible, time_offset_s, max_seconds,
-                                thesis_erratum)
-    out = _run("diagnose", _native.diagnose_json, data, model, options, leg, swing)
+                                thesis_erratum, thesis_walker)
+    out = _run("diagnose", data, model, options, leg, swing)
     return out if isinstance(out, BatchResult) else Diagnosis(out)
 
 
@@ -621,3 +743,69 @@ def inverse_dynamics(data, *, model: Optional[Model] = None, added_mass: Iterabl
         target = os.fspath(data)
     options = json.dumps({k: v for k, v in kw.items() if v is not None and v != []})
     return InverseDynamics(_native.inverse_dynamics_json(target, _native_model(model), options))
+
+
+def muscles(data, *, model: Optional[Model] = None, emg: Optional[str] = None,
+            emg_table: Optional[PathLike] = None, band_hz: Optional[Sequence[float]] = None,
+            envelope_hz: Optional[float] = None, onset_fraction: Optional[float] = None,
+            max_delay_ms: Optional[float] = None, cutoff_hz: Optional[float] = None,
+            leg: str = "both", grf: Optional[PathLike] = None,
+            events: Optional[str] = None) -> Muscles:
+    """A trial's EMG envelopes against the active joint torques its swings need, as
+    ``walkcycle muscles`` does (docs/muscles.md).
+
+    Each EMG channel is band-passed (zero-lag 2nd-order Butterworth), full-wave
+    rectified, low-passed into an envelope and normalised to its peak over the record.
+    For each complete swing, the active torque of each joint action (the
+    inverse-dynamics remainder: the net torque less what the passive model supplies, N
+    m, positive in the action's direction) is correlated with the envelope of the
+    muscle group that produces it, at the best electromechanical delay.
+
+    data
+        A whole trial with EMG: a :class:`Trial` (its ``emg``, ``emg_table``, reading
+        options and ``leg`` are taken) or a path (.c3d with EMG in its ANALOG group;
+        .mot/.sto/.trc with ``emg_table``).
+    emg
+        Which channel records which muscle, ``"left.hip_flexors=EMG11,..."`` (LEG
+        left or right; MUSCLE hip_flexors, rectus_femoris, hamstrings, quadriceps,
+        gastrocnemius, tibialis_anterior, gluteus_maximus); default: from the channels'
+        labels and descriptions (:attr:`Trial.emg` shows the choice).
+    emg_table
+        EMG from a CSV (``time,NAME [UNIT],...``) or Storage table on the trial's clock.
+    band_hz
+        Band-pass edges ``(low, high)`` (Hz; default 20-450).
+    envelope_hz
+        Envelope low-pass cutoff (Hz; default 6).
+    onset_fraction
+        Onset/offset threshold, a fraction of the swing's range above its minimum
+        (default 0.25).
+    max_delay_ms
+        Largest electromechanical delay searched (ms; default 150, at most 500).
+    cutoff_hz
+        Low-pass of the kinematics before the inverse dynamics (Hz; default 6; 0:
+        unfiltered).
+    leg, grf, events
+        For a trial path: the swing legs (``"l"``, ``"r"``, ``"both"``), the OpenSim
+        ground-reaction file, the event source.
+
+    Returns a :class:`Muscles` result (``to_dict()`` is ``walkcycle muscles --json``'s
+    document). Raises :class:`BadDataError` (no EMG, no usable channel),
+    :class:`OptionError` (a bad setting or mapping).
+    """
+    if isinstance(data, Trial):
+        target, topts = data.path, data._options
+        leg = data.leg if leg == "both" else leg
+        emg = data._emg.get("emg") if emg is None else emg
+        emg_table = data._emg.get("emg_table") if emg_table is None else emg_table
+    elif isinstance(data, (str, os.PathLike)):
+        target = os.fspath(data)
+        topts = _trial_options(grf, events, None, None, None)
+    else:
+        raise OptionError(f"data: expected a trial path or a Trial, got {type(data).__name__}")
+    kw = dict(emg=emg, emg_table=None if emg_table is None else os.fspath(emg_table),
+              band_hz=None if band_hz is None else [float(x) for x in band_hz],
+              envelope_hz=envelope_hz, onset_fraction=onset_fraction,
+              max_delay_ms=max_delay_ms, cutoff_hz=cutoff_hz,
+              leg=None if leg == "both" else leg)
+    options = json.dumps({k: v for k, v in kw.items() if v is not None})
+    return Muscles(_native.muscles_json(target, _native_model(model), options, topts))

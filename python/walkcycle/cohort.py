@@ -96,11 +96,13 @@ def diagnose(paths: Union[str, Sequence[str]], client, stepwise: bool = False, *
              noise_deg: Optional[float] = None, filtered: bool = False,
              max_effects: Optional[int] = None, accept_implausible: bool = False,
              time_offset_s: float = 0.0, max_seconds: float = 60.0,
-             thesis_erratum: Iterable[str] = (), retries: int = 2) -> BatchResult:
+             thesis_erratum: Iterable[str] = (), thesis_walker: bool = False,
+             retries: int = 2) -> BatchResult:
     """Diagnose every file on the Dask ``client``: the CLI's ``walkcycle diagnose
-    --data PATHS --out-dir DIR`` with the options of :func:`walkcycle.diagnose`.
-    Returns a :class:`walkcycle.BatchResult` as :func:`fit` does."""
+    --data PATHS --out-dir DIR`` with the options of :func:`walkcycle.diagnose`
+    (``thesis_walker``: its ``--thesis-walker``). Returns a
+    :class:`walkcycle.BatchResult` as :func:`fit` does."""
     options = _diagnose_options(stepwise, added_mass, anchor_toe_off, noise_deg, filtered,
                                 max_effects, accept_implausible, time_offset_s, max_seconds,
-                                thesis_erratum)
+                                thesis_erratum, thesis_walker)
     return _run("diagnose", paths, client, trials, model, options, retries)

@@ -39,27 +39,35 @@ def test_a_swing_from_arrays_is_fitted_as_its_csv_file():
     assert swing.to_csv().startswith("time_s,theta_deg,sigma_deg,phi_deg\n")
 
 
-def test_stepwise_diagnosis_of_an_opensim_swing_has_the_clis_path_and_rms(tmp_path):
-    # One swing of the shared OpenSim trial (the whole trial takes minutes).
+def test_stepwise_diagnosis_of_the_whole_opensim_trial_has_the_clis_paths_and_rms(tmp_path):
+    # Every swing of the shared OpenSim trial, both legs, as one batch on one budget
+    # (about 8 s of CPU; a wall-clock budget far above it, so that a loaded machine
+    # does not cut a swing short in one run and not in the other).
     out = tmp_path / "cli"
-    cli("diagnose", "--data", IK, "--grf", GRF, "--swing", "3", "--stepwise",
-        "--max-effects", "2", "--out-dir", out)
+    cli("diagnose", "--data", IK, "--grf", GRF, "--stepwise", "--max-effects", "2",
+        "--max-seconds", "600", "--out-dir", out)
     trial = walkcycle.read_trial(IK, grf=GRF)
-    got = walkcycle.diagnose(trial, stepwise=True, max_effects=2, swing=3)
+    got = walkcycle.diagnose(trial, stepwise=True, max_effects=2, max_seconds=600)
     assert got.summary_json() == (out / "summary.json").read_text()
     assert got.summary_csv() == (out / "summary.csv").read_text()
-    (name, doc), = got.results.items()
-    expected = __import__("json").loads((out / name).read_text())
-    assert_same_document(doc, expected)
-    # The path: each step lowers the RMS error, ending where the document says.
-    steps = doc["path"]
-    assert steps and all(s["rms_deg_after"] < s["rms_deg_before"] for s in steps)
-    assert steps[0]["rms_deg_before"] == doc["baseline"]["rms_deg"]
-    assert doc["final_rms_deg"] < doc["baseline"]["rms_deg"]
-    # The swing object itself names the same request.
-    swing3 = next(s for s in trial.swings if s.number == 3)
-    single = walkcycle.diagnose(swing3, stepwise=True, max_effects=2)
-    assert_same_document(single.to_dict(), expected)
+    complete = trial.complete_swings()
+    assert [s.number for s in complete] == [1, 2, 3, 4]
+    assert {s.leg for s in complete} == {"left", "right"}
+    assert len(got.results) == len(complete) == len(got.rows)
+    assert all(r["status"] == "ok" for r in got.rows)
+    for name, doc in got.results.items():
+        expected = __import__("json").loads((out / name).read_text())
+        assert_same_document(doc, expected)
+        # The path: each step lowers the RMS error, ending where the document says.
+        steps = doc["path"]
+        assert steps[0]["rms_deg_before"] == doc["baseline"]["rms_deg"]
+        assert all(s["rms_deg_after"] < s["rms_deg_before"] for s in steps)
+        assert doc["final_rms_deg"] <= doc["baseline"]["rms_deg"]
+    # A swing of the trial on its own is the same request as its row of the batch.
+    swing3 = next(s for s in complete if s.number == 3)
+    single = walkcycle.diagnose(swing3, stepwise=True, max_effects=2, max_seconds=600)
+    (row3,) = [d for n, d in got.results.items() if "swing-3" in n]
+    assert_same_document(single.to_dict(), row3)
 
 
 def test_inverse_dynamics_of_the_c3d_swings_is_the_clis_document():
