@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub mod inverse;
+pub mod joint;
 pub mod joint_diagnosis;
 pub mod muscles;
 pub mod simulate;
@@ -551,7 +552,7 @@ impl FitRequest {
         );
         p.bodies = self.model.bodies.clone();
         p.data_warnings = data_warnings;
-        p.budget = self.budget;
+        p.budget = self.budget.clone();
         if self.anchor_toe_off {
             // The toe-off angle: as given, or else the one the first sample implies.
             if !self.model.param_given("toe_off_angle") {
