@@ -94,6 +94,11 @@
 #define WC_PHASE_DOUBLE_SUPPORT 2
 
 /**
+ * No event yet (WcState's last_event before the first).
+ */
+#define WC_EVENT_NONE -1
+
+/**
  * Event kind 0: the swing knee locks straight (an impact).
  */
 #define WC_EVENT_KNEE_LOCK 0
@@ -205,6 +210,27 @@ typedef struct WcState {
      * Heel strikes so far (the step count).
      */
     int step_count;
+    /**
+     * Which physical leg swings (trails in double support), 1 - stance_leg: the leg
+     * the torque callback's hip and knee torques act on.
+     */
+    int swing_leg;
+    /**
+     * Knee flexion of that leg, sigma - phi (rad, flexion positive; 0 while locked).
+     */
+    double knee_angle;
+    /**
+     * Its rate, sigma_dot - phi_dot (rad/s).
+     */
+    double knee_rate;
+    /**
+     * Kind of the last event (WC_EVENT_*), WC_EVENT_NONE (-1) before the first.
+     */
+    int last_event;
+    /**
+     * Time of the last event (s), 0 before the first.
+     */
+    double last_event_t;
 } WcState;
 
 /**

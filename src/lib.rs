@@ -21,6 +21,7 @@ pub mod fmi2;
 pub mod gait;
 pub mod integrate;
 pub mod inverse;
+pub mod knee_control;
 pub mod model;
 pub mod passive;
 pub mod requests;

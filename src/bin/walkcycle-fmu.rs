@@ -5,26 +5,39 @@
 //! after the alias's own build) and takes the library's path from cargo's JSON
 //! messages; otherwise it expects `--lib` or the library next to itself. The library
 //! is copied into the archive as binaries/<platform>/WalkCycle.<ext>.
+//!
+//! The knee controller's FMU, target/fmu/KneeController.fmu, is packaged beside it
+//! from the workspace member knee-controller-fmu (`cargo build --release -p
+//! knee-controller-fmu`; a few seconds: it does not depend on the walker).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::process::{Command, Stdio};
+use walkcycle::fmi2::knee_package;
 use walkcycle::fmi2::model_description::generation_date_and_time;
-use walkcycle::fmi2::package::{build_fmu, host_platform, missing_exports};
+use walkcycle::fmi2::package::{Platform, build_fmu, host_platform, missing_exports};
 
 const USAGE: &str = "usage: walkcycle-fmu [--out FILE.fmu] [--lib LIBRARY]\n\
   --out  where to write the FMU (default: <target>/fmu/WalkCycle.fmu)\n\
   --lib  the built cdylib to package (default: `cargo build --release --lib`'s when run
          by cargo, else the one next to this program)";
 
-/// Build the release cdylib with the cargo that runs us; its path from cargo's messages.
-fn cargo_build_library(cargo: &Path, file_name: &str) -> Result<PathBuf, String> {
+/// Build the release cdylib of `package` with the cargo that runs us; its path from
+/// cargo's messages (`target`: the library target's name).
+fn cargo_build_library(
+    cargo: &Path,
+    package: &str,
+    target: &str,
+    file_name: &str,
+) -> Result<PathBuf, String> {
     let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml");
     let out = Command::new(cargo)
         .args([
             "build",
             "--release",
             "--lib",
+            "-p",
+            package,
             "--message-format=json-render-diagnostics",
             "--manifest-path",
             manifest,
@@ -33,13 +46,13 @@ fn cargo_build_library(cargo: &Path, file_name: &str) -> Result<PathBuf, String>
         .output()
         .map_err(|e| format!("cannot run {}: {e}", cargo.display()))?;
     if !out.status.success() {
-        return Err("`cargo build --release --lib` failed".into());
+        return Err(format!("`cargo build --release --lib -p {package}` failed"));
     }
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         let Ok(msg) = serde_json::from_str::<serde_json::Value>(line) else {
             continue;
         };
-        if msg["reason"] != "compiler-artifact" || msg["target"]["name"] != "walkcycle" {
+        if msg["reason"] != "compiler-artifact" || msg["target"]["name"] != target {
             continue;
         }
         let files = msg["filenames"]
@@ -85,7 +98,12 @@ fn run() -> Result<PathBuf, String> {
     }
     let lib = match (lib, std::env::var_os("CARGO")) {
         (Some(l), _) => l,
-        (None, Some(cargo)) => cargo_build_library(Path::new(&cargo), platform.cargo_library)?,
+        (None, Some(cargo)) => cargo_build_library(
+            Path::new(&cargo),
+            "walkcycle",
+            "walkcycle",
+            platform.cargo_library,
+        )?,
         (None, None) => profile_dir.join(platform.cargo_library),
     };
     let library = std::fs::read(&lib).map_err(|e| {
@@ -106,7 +124,31 @@ fn run() -> Result<PathBuf, String> {
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
     std::fs::write(&out, bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    let knee_out = out.with_file_name("KneeController.fmu");
+    write_knee_controller(platform, &profile_dir, &knee_out)?;
     Ok(out)
+}
+
+/// The knee controller's FMU, beside the walker's (same folder).
+fn write_knee_controller(platform: Platform, profile_dir: &Path, out: &Path) -> Result<(), String> {
+    let file_name = knee_package::cargo_library(platform);
+    let lib = match std::env::var_os("CARGO") {
+        Some(cargo) => cargo_build_library(
+            Path::new(&cargo),
+            "knee-controller-fmu",
+            "knee_controller_fmu",
+            &file_name,
+        )?,
+        None => profile_dir.join(&file_name),
+    };
+    let library = std::fs::read(&lib).map_err(|e| {
+        format!("cannot read the controller library {}: {e} (build it with `cargo build --release -p knee-controller-fmu`, or run `cargo fmu`)", lib.display())
+    })?;
+    let bytes = knee_package::build_knee_fmu(&library, platform, &generation_date_and_time())
+        .map_err(|e| format!("cannot build the controller archive: {e}"))?;
+    std::fs::write(out, bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    println!("wrote {}", out.display());
+    Ok(())
 }
 
 fn main() -> ExitCode {

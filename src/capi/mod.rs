@@ -25,12 +25,12 @@ pub use model::{
     WcModel, wc_model_advance, wc_model_clone, wc_model_event_count, wc_model_free,
     wc_model_get_event, wc_model_get_param, wc_model_get_state, wc_model_get_step_record,
     wc_model_get_thesis_erratum, wc_model_load_model_file, wc_model_load_model_toml, wc_model_new,
-    wc_model_set_joint_torque_callback, wc_model_set_option, wc_model_set_param,
-    wc_model_set_state, wc_model_set_thesis_erratum, wc_model_step_record_count,
-    wc_model_warnings_json,
+    wc_model_set_joint_torque_callback, wc_model_set_knee_controller, wc_model_set_option,
+    wc_model_set_param, wc_model_set_state, wc_model_set_thesis_erratum,
+    wc_model_step_record_count, wc_model_warnings_json,
 };
 pub use torque::WcTorqueFn;
 pub use types::{
-    WC_EVENT_HEEL_STRIKE, WC_EVENT_KNEE_LOCK, WC_EVENT_TOE_OFF, WC_PHASE_DOUBLE_SUPPORT,
-    WC_PHASE_LOCKED_SWING, WC_PHASE_SWING, WcEvent, WcState, WcStepRecord,
+    WC_EVENT_HEEL_STRIKE, WC_EVENT_KNEE_LOCK, WC_EVENT_NONE, WC_EVENT_TOE_OFF,
+    WC_PHASE_DOUBLE_SUPPORT, WC_PHASE_LOCKED_SWING, WC_PHASE_SWING, WcEvent, WcState, WcStepRecord,
 };

@@ -7,6 +7,7 @@ use super::torque::{Callback, CallbackSource, WcTorqueFn};
 use super::types::{WcEvent, WcState, WcStepRecord};
 use crate::config::{ConfigError, ModelConfig, apply_option};
 use crate::cycle::{Gait, SimError, SimOptions, Simulation, TorqueSource};
+use crate::knee_control::{BothTorques, KneeControllerParams, KneeControllerTorques};
 use crate::model::walker::Layout;
 use crate::model::{Erratum, Model, Params};
 use std::cell::{Ref, RefCell, RefMut};
@@ -27,6 +28,8 @@ pub struct WcModel {
 struct Inner {
     sim: Simulation,
     callback: Option<Callback>,
+    /// The built-in knee controller, run in process (wc_model_set_knee_controller).
+    knee: Option<KneeControllerTorques>,
 }
 
 /// The model behind a handle, or an error for NULL.
@@ -172,6 +175,7 @@ pub extern "C" fn wc_model_new() -> *mut WcModel {
                 inner: RefCell::new(Inner {
                     sim,
                     callback: None,
+                    knee: None,
                 }),
             })))
         },
@@ -532,9 +536,17 @@ pub unsafe extern "C" fn wc_model_advance(model: *mut WcModel, dt: f64) -> c_int
         }
         let target = inner.sim.time() + dt;
         let source = inner.callback.map(CallbackSource::new);
-        let result = inner
-            .sim
-            .advance_to_with(target, source.as_ref().map(|s| s as &dyn TorqueSource));
+        let callback = source.as_ref().map(|s| s as &dyn TorqueSource);
+        let knee = inner.knee.as_ref().map(|k| k as &dyn TorqueSource);
+        let both;
+        let extra = match (callback, knee) {
+            (Some(a), Some(b)) => {
+                both = BothTorques(a, b);
+                Some(&both as &dyn TorqueSource)
+            }
+            (a, b) => a.or(b),
+        };
+        let result = inner.sim.advance_to_with(target, extra);
         if let Err(e) = result {
             return Err(match source.and_then(|s| s.failure()) {
                 Some(why) => Failure::new(WC_ERR_CALLBACK, why),
@@ -721,6 +733,52 @@ pub unsafe extern "C" fn wc_model_set_joint_torque_callback(
                     .map_err(|e| Failure::new(WC_ERR_SIMULATION, e.to_string()))?;
             }
             inner.callback = callback;
+        }
+        Ok(())
+    })
+}
+
+/// Run the project's knee controller (the law of the KneeController FMU) in process:
+/// at every right-hand-side evaluation it reads the phase and the swing (or
+/// trailing) knee's flexion sigma - phi and its rate, picks its state and adds its
+/// knee torque to the torque callback's. `params_json` is a JSON object of
+/// KneeControllerParams (docs/fmu.md; fields left out keep their defaults, "{}" is
+/// the default controller); NULL removes the controller. Kept across restarts and
+/// copied by wc_model_clone, as the callback is.
+///
+/// Errors: NULL model (WC_ERR_NULL_POINTER); JSON that does not parse, an unknown
+/// field or a parameter out of range (WC_ERR_INVALID_ARGUMENT, the message names it).
+///
+/// # Safety
+/// `model` is NULL or a live handle; `params_json` is NULL or NUL-terminated.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn wc_model_set_knee_controller(
+    model: *mut WcModel,
+    params_json: *const c_char,
+) -> c_int {
+    status("wc_model_set_knee_controller", || {
+        // SAFETY: the caller's contract.
+        let m = unsafe { handle(model) }?;
+        let knee = if params_json.is_null() {
+            None
+        } else {
+            // SAFETY: non-NULL and NUL-terminated by the caller's contract.
+            let json = unsafe { text(params_json, "params_json") }?;
+            let params: KneeControllerParams = serde_json::from_str(json).map_err(|e| {
+                Failure::invalid(format!("knee controller parameters (params_json): {e}"))
+            })?;
+            params
+                .validate()
+                .map_err(|e| Failure::invalid(format!("knee controller: {e}")))?;
+            Some(KneeControllerTorques(params))
+        };
+        let mut inner = m.write()?;
+        if inner.knee != knee {
+            if inner.sim.end_reason().is_none() {
+                restart_integrator(&mut inner.sim)
+                    .map_err(|e| Failure::new(WC_ERR_SIMULATION, e.to_string()))?;
+            }
+            inner.knee = knee;
         }
         Ok(())
     })

@@ -11,6 +11,8 @@ pub const WC_PHASE_LOCKED_SWING: c_int = 1;
 /// Phase 2: double support (leading heel and trailing toe on the floor).
 pub const WC_PHASE_DOUBLE_SUPPORT: c_int = 2;
 
+/// No event yet (WcState's last_event before the first).
+pub const WC_EVENT_NONE: c_int = -1;
 /// Event kind 0: the swing knee locks straight (an impact).
 pub const WC_EVENT_KNEE_LOCK: c_int = 0;
 /// Event kind 1: the swing heel strikes the floor (an impact; the legs swap roles).
@@ -68,6 +70,17 @@ pub struct WcState {
     pub toe: [f64; 2],
     /// Heel strikes so far (the step count).
     pub step_count: c_int,
+    /// Which physical leg swings (trails in double support), 1 - stance_leg: the leg
+    /// the torque callback's hip and knee torques act on.
+    pub swing_leg: c_int,
+    /// Knee flexion of that leg, sigma - phi (rad, flexion positive; 0 while locked).
+    pub knee_angle: f64,
+    /// Its rate, sigma_dot - phi_dot (rad/s).
+    pub knee_rate: f64,
+    /// Kind of the last event (WC_EVENT_*), WC_EVENT_NONE (-1) before the first.
+    pub last_event: c_int,
+    /// Time of the last event (s), 0 before the first.
+    pub last_event_t: f64,
 }
 
 /// One event of the walk. Angles before the event are in the coordinates of the
@@ -178,6 +191,11 @@ impl From<&Snapshot> for WcState {
             heel: s.heel_m,
             toe: s.toe_m,
             step_count: int(s.heel_strikes),
+            swing_leg: c_int::from(s.swing_leg()),
+            knee_angle: s.knee_flexion_rad(),
+            knee_rate: s.knee_flexion_rate_rad_s(),
+            last_event: s.last_event_kind.map_or(WC_EVENT_NONE, event_code),
+            last_event_t: s.last_event_t_s,
         }
     }
 }

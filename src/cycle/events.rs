@@ -302,6 +302,7 @@ impl Simulation {
             heel_strikes: self.run.heel_strikes,
             event_count: self.run.events.len(),
             last_event_t_s: last.map_or(0.0, |e| e.t_s),
+            last_event_kind: last.map(|e| e.kind),
             last_event_loss_j: last.map_or(0.0, |e| e.energy_before_j - e.energy_after_j),
             last_step_length_m: last_step.map_or(0.0, |s| s.step_length_m),
             last_cost_of_transport: last_step.map_or(0.0, |s| s.cost_of_transport),

@@ -63,6 +63,18 @@ pub trait TorqueSource {
     /// Hip and knee torques at (t, q, q̇); an error stops the simulation.
     fn torques(&self, t: f64, q: &Vector3<f64>, qd: &Vector3<f64>)
     -> Result<[f64; 2], TorqueError>;
+
+    /// The same, told the phase the equations of motion are in (a controller that
+    /// switches on the phase, e.g. the knee controller); defaults to [`Self::torques`].
+    fn torques_in_phase(
+        &self,
+        t: f64,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        _phase: Phase,
+    ) -> Result<[f64; 2], TorqueError> {
+        self.torques(t, q, qd)
+    }
 }
 
 /// Constant torques, e.g. FMU inputs held over a communication step.
@@ -81,6 +93,22 @@ pub struct SummedTorques<'a> {
     pub extra: Option<&'a dyn TorqueSource>,
 }
 
+impl SummedTorques<'_> {
+    /// The constant torques plus what `extra` gives, if there is a source.
+    fn sum(
+        &self,
+        extra: impl FnOnce(&dyn TorqueSource) -> Result<[f64; 2], TorqueError>,
+    ) -> Result<[f64; 2], TorqueError> {
+        let mut tau = self.constant;
+        if let Some(src) = self.extra {
+            let e = extra(src)?;
+            tau[0] += e[0];
+            tau[1] += e[1];
+        }
+        Ok(tau)
+    }
+}
+
 impl TorqueSource for SummedTorques<'_> {
     fn torques(
         &self,
@@ -88,13 +116,17 @@ impl TorqueSource for SummedTorques<'_> {
         q: &Vector3<f64>,
         qd: &Vector3<f64>,
     ) -> Result<[f64; 2], TorqueError> {
-        let mut tau = self.constant;
-        if let Some(src) = self.extra {
-            let e = src.torques(t, q, qd)?;
-            tau[0] += e[0];
-            tau[1] += e[1];
-        }
-        Ok(tau)
+        self.sum(|src| src.torques(t, q, qd))
+    }
+
+    fn torques_in_phase(
+        &self,
+        t: f64,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        phase: Phase,
+    ) -> Result<[f64; 2], TorqueError> {
+        self.sum(|src| src.torques_in_phase(t, q, qd, phase))
     }
 }
 
@@ -135,7 +167,7 @@ impl PhaseSystem<'_> {
         let (q, qd) = (q_of(y), qd_of(y));
         let tau = self
             .torques
-            .torques(t, &q, &qd)
+            .torques_in_phase(t, &q, &qd, self.phase)
             .map_err(|e| IntegrationError::Model(e.0))?;
         if tau.iter().all(|v| v.is_finite()) {
             Ok(tau)

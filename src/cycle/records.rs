@@ -195,6 +195,9 @@ pub struct Snapshot {
     pub heel_strikes: usize,
     pub event_count: usize,
     pub last_event_t_s: f64,
+    /// Kind of the last event; `None` before the first.
+    #[serde(default)]
+    pub last_event_kind: Option<EventKind>,
     pub last_event_loss_j: f64,
     pub last_step_length_m: f64,
     pub last_cost_of_transport: f64,
@@ -211,6 +214,23 @@ impl Snapshot {
             Leg::Left => [stance, swing],
             Leg::Right => [swing, stance],
         }
+    }
+
+    /// The physical leg whose knee the torque inputs drive: the swing leg (the trailing
+    /// leg in double support), the one that is not the stance leg.
+    pub fn swing_leg(&self) -> Leg {
+        self.stance_leg.other()
+    }
+
+    /// Knee flexion of the swing (or trailing) leg, σ − φ (rad, flexion positive;
+    /// 0 while the knee is locked).
+    pub fn knee_flexion_rad(&self) -> f64 {
+        self.q_rad[1] - self.q_rad[2]
+    }
+
+    /// Rate of [`Self::knee_flexion_rad`] (rad/s).
+    pub fn knee_flexion_rate_rad_s(&self) -> f64 {
+        self.qdot_rad_s[1] - self.qdot_rad_s[2]
     }
 
     /// Energy dissipated since the start (J), as [`energy_lost_j`] defines it.

@@ -7,12 +7,15 @@
 //! - [`exports`]: the exported `fmi2*` functions (pointer checks, panics caught).
 //! - [`model_description`]: modelDescription.xml and the GUID.
 //! - [`package`]: the .fmu archive.
+//! - [`knee_package`]: the knee controller's .fmu archive (its FMU is crate
+//!   knee-controller-fmu).
 //!
 //! Impacts are events inside `fmi2DoStep`: [`crate::cycle::Simulation::advance_to`]
 //! locates and applies every knee-lock, heel-strike and toe-off in the step.
 
 pub mod exports;
 pub mod instance;
+pub mod knee_package;
 pub mod model_description;
 pub mod package;
 pub mod state;

@@ -81,20 +81,38 @@ pub fn build_fmu(
     platform: Platform,
     generation_date_and_time: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
+    fmu_archive(
+        &model_description::generate(generation_date_and_time),
+        MODEL_IDENTIFIER,
+        library,
+        platform,
+        &documentation_html(),
+    )
+}
+
+/// An FMU archive: modelDescription.xml, the binary as
+/// binaries/<platform>/<model_identifier>.<ext>, documentation/index.html.
+pub fn fmu_archive(
+    model_description: &str,
+    model_identifier: &str,
+    library: &[u8],
+    platform: Platform,
+    documentation_html: &str,
+) -> zip::result::ZipResult<Vec<u8>> {
     let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
     let text = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .unix_permissions(0o644);
     zip.start_file("modelDescription.xml", text)?;
-    zip.write_all(model_description::generate(generation_date_and_time).as_bytes())?;
+    zip.write_all(model_description.as_bytes())?;
     let binary = format!(
-        "binaries/{}/{MODEL_IDENTIFIER}.{}",
+        "binaries/{}/{model_identifier}.{}",
         platform.folder, platform.fmu_binary_ext
     );
     zip.start_file(binary, text.unix_permissions(0o755))?;
     zip.write_all(library)?;
     zip.start_file("documentation/index.html", text)?;
-    zip.write_all(documentation_html().as_bytes())?;
+    zip.write_all(documentation_html.as_bytes())?;
     Ok(zip.finish()?.into_inner())
 }
 

@@ -2,7 +2,7 @@
 //! functions, the modelDescription.xml generator, the GUID and the documentation.
 //! Parameters come from [`PARAM_TABLE`]; nothing here is written twice.
 
-use crate::cycle::{Gait, ImpactLaw, SimOptions, Snapshot};
+use crate::cycle::{EventKind, Gait, ImpactLaw, SimOptions, Snapshot};
 use crate::model::params::Range;
 use crate::model::{PARAM_TABLE, Params};
 use std::sync::OnceLock;
@@ -133,6 +133,10 @@ pub enum Output {
     StepCount,
     EventCount,
     EnergyLost,
+    KneeAngle,
+    KneeRate,
+    SwingLeg,
+    LastEvent,
 }
 
 impl Output {
@@ -165,9 +169,14 @@ impl Output {
             Output::LastEventTime => t0 + s.last_event_t_s,
             Output::LastEventLoss => s.last_event_loss_j,
             Output::EnergyLost => s.energy_lost_j(),
-            Output::Phase | Output::StanceLeg | Output::StepCount | Output::EventCount => {
-                self.integer(s) as f64
-            }
+            Output::KneeAngle => s.knee_flexion_rad(),
+            Output::KneeRate => s.knee_flexion_rate_rad_s(),
+            Output::Phase
+            | Output::StanceLeg
+            | Output::StepCount
+            | Output::EventCount
+            | Output::SwingLeg
+            | Output::LastEvent => self.integer(s) as f64,
         }
     }
 
@@ -178,6 +187,8 @@ impl Output {
             Output::StanceLeg => i32::from(s.stance_leg),
             Output::StepCount => clamp(s.heel_strikes),
             Output::EventCount => clamp(s.event_count),
+            Output::SwingLeg => i32::from(s.swing_leg()),
+            Output::LastEvent => event_kind_value(s.last_event_kind),
             _ => 0,
         }
     }
@@ -299,22 +310,48 @@ pub type EnumType = (
     &'static [(&'static str, i32, &'static str)],
 );
 
-pub const ENUMERATIONS: &[EnumType] = &[(
-    "ImpactLaw",
-    "impact laws at knee-lock and heel-strike",
-    &[
-        (
-            "physical",
-            0,
-            "generalised-momentum balance with the impulsive constraint",
-        ),
-        (
-            "thesis",
-            1,
-            "the thesis's laws 6.2 (linear momentum) and 6.3 (projection)",
-        ),
-    ],
-)];
+pub const ENUMERATIONS: &[EnumType] = &[
+    (
+        "ImpactLaw",
+        "impact laws at knee-lock and heel-strike",
+        &[
+            (
+                "physical",
+                0,
+                "generalised-momentum balance with the impulsive constraint",
+            ),
+            (
+                "thesis",
+                1,
+                "the thesis's laws 6.2 (linear momentum) and 6.3 (projection)",
+            ),
+        ],
+    ),
+    (
+        "EventKind",
+        "events located inside fmi2DoStep (the C ABI's WC_EVENT_* numbers)",
+        &[
+            ("none", -1, "no event yet"),
+            ("knee_lock", 0, "the swing knee locked straight"),
+            (
+                "heel_strike",
+                1,
+                "the swing heel struck the floor (the legs swap roles)",
+            ),
+            ("toe_off", 2, "the trailing toe left the floor"),
+        ],
+    ),
+];
+
+/// The `last_event` enumeration value: -1 before any event, else the C ABI's code.
+pub fn event_kind_value(kind: Option<EventKind>) -> i32 {
+    match kind {
+        None => -1,
+        Some(EventKind::KneeLock) => 0,
+        Some(EventKind::HeelStrike) => 1,
+        Some(EventKind::ToeOff) => 2,
+    }
+}
 
 /// The enumeration value of an impact law, and back.
 pub fn impact_law_value(law: ImpactLaw) -> i32 {
@@ -555,6 +592,36 @@ const OUTPUTS: &[OutputSpec] = &[
         "J",
         "cumulative energy dissipated: knee_lock_loss + heel_strike_loss + viscous_loss",
     ),
+    // What a knee controller reads: the knee the torque inputs drive, its phase
+    // (`phase`) and the last event (`last_event`, `last_event_time`).
+    real(
+        Output::KneeAngle,
+        "knee_angle",
+        "rad",
+        "knee flexion of the swing leg (the trailing leg in double support): sigma - phi, \
+         flexion positive, 0 while locked; the knee tau_knee drives",
+    ),
+    real(
+        Output::KneeRate,
+        "knee_rate",
+        "rad/s",
+        "rate of knee_angle: sigma_dot - phi_dot (jumps to 0 at a knee-lock)",
+    ),
+    integer(
+        Output::SwingLeg,
+        "swing_leg",
+        "physical leg that swings (trails in double support), whose joints the torque \
+         inputs drive: 0 left, 1 right (1 - stance_leg)",
+    ),
+    OutputSpec {
+        out: Output::LastEvent,
+        name: "last_event",
+        ty: VarType::Enumeration("EventKind"),
+        variability: Variability::Discrete,
+        unit: None,
+        description: "kind of the last event: -1 none, 0 knee_lock, 1 heel_strike, 2 toe_off \
+                      (at last_event_time)",
+    },
 ];
 
 /// Toe-off state parameters: (name, unit, description).
