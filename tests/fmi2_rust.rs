@@ -1162,7 +1162,9 @@ fn outputs_equal_the_library_simulation_bit_for_bit() {
                 s.phase as i32,
                 i32::from(s.stance_leg),
                 s.heel_strikes as i32,
-                s.event_count as i32
+                s.event_count as i32,
+                i32::from(s.swing_leg()),
+                variables::event_kind_value(s.last_event_kind),
             ]
         );
     }
