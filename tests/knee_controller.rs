@@ -266,3 +266,23 @@ fn bad_controller_parameters_are_named_through_the_c_abi() {
     }
     unsafe { wc_model_free(m) };
 }
+
+#[test]
+fn docs_list_the_controller_variables() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/fmu.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    let begin = "<!-- knee-variables:begin (generated: WALKCYCLE_BLESS=1 cargo test --test knee_controller) -->\n";
+    let end = "<!-- knee-variables:end -->";
+    let a = text.find(begin).expect("begin marker") + begin.len();
+    let b = a + text[a..].find(end).expect("end marker");
+    let table = knee_controller::variables::markdown_table();
+    if text[a..b] != table {
+        if std::env::var_os("WALKCYCLE_BLESS").is_some_and(|v| v == "1") {
+            std::fs::write(path, format!("{}{table}{}", &text[..a], &text[b..])).unwrap();
+        } else {
+            panic!(
+                "docs/fmu.md's controller table is stale: run WALKCYCLE_BLESS=1 cargo test --test knee_controller"
+            );
+        }
+    }
+}

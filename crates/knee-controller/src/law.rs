@@ -370,7 +370,7 @@ pub const PARAM_TABLE: &[ParamSpec] = &[
     ParamSpec {
         name: "max_torque",
         unit: "N.m",
-        description: "torque saturation: |tau_knee| never exceeds it",
+        description: "torque saturation: the magnitude of tau_knee never exceeds it",
         range: ParamRange::Positive(1000.0),
         get: |p| p.max_torque_nm,
         set: |p, x| p.max_torque_nm = x,
