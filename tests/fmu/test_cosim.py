@@ -8,7 +8,8 @@ import pathlib
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
+from conftest import Instance
+from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -105,3 +106,30 @@ def test_an_ssp_with_a_missing_connection_is_refused_by_name(fmu_path, controlle
         wk.check_connections(bad)
     assert "controller.knee_rates is not a connector" in str(e.value)
     assert "input controller.knee_rate has no connection" in str(e.value)
+
+
+def test_the_controller_fmu_refuses_bad_use_with_a_logged_reason(controller_path, tmp_path):
+    md = read_model_description(controller_path)
+    unzipdir = extract(controller_path, unzipdir=str(tmp_path / "controller"))
+    c = Instance(md, unzipdir, name="controller")
+    try:
+        c.expect_error(lambda: c.fmu.doStep(0.0, 0.01), "not allowed in state Instantiated")
+        c.start()
+        c.expect_error(lambda: c.set(phase=5), "phase = 5 is not a walker phase")
+        c.expect_error(lambda: c.set(knee_rate=float("nan")), "input knee_rate = NaN is not a finite number")
+        c.expect_error(lambda: c.set(max_torque=1.0), "max_torque is a fixed parameter")
+        c.expect_error(lambda: c.set(tau_knee=1.0), "tau_knee is an output")
+        c.expect_error(lambda: c.fmu.doStep(0.5, 0.01), "is not the instance's time 0")
+        # Still usable: the law at a late-swing input.
+        c.set(knee_angle=0.6, knee_rate=-2.0, phase=0)
+        tau, state = c.get("tau_knee", "state")
+        assert state == 2 and tau == pytest.approx(-1.0 * 0.6 - 0.1 * -2.0)
+    finally:
+        c.close()
+    bad = Instance(md, unzipdir, name="controller2")
+    try:
+        bad.fmu.setupExperiment(startTime=0.0)
+        bad.fmu.enterInitializationMode()
+        bad.expect_error(lambda: bad.set(late_swing_damping=-1.0), "late_swing_damping = -1", "[0, 100]")
+    finally:
+        bad.close()
