@@ -840,6 +840,23 @@ int wc_model_get_step_record(const struct WcModel *model, size_t i, struct WcSte
  */
 int wc_model_set_joint_torque_callback(struct WcModel *model, WcTorqueFn callback, void *user);
 
+/**
+ * Run the project's knee controller (the law of the KneeController FMU) in process:
+ * at every right-hand-side evaluation it reads the phase and the swing (or
+ * trailing) knee's flexion sigma - phi and its rate, picks its state and adds its
+ * knee torque to the torque callback's. `params_json` is a JSON object of
+ * KneeControllerParams (docs/fmu.md; fields left out keep their defaults, "{}" is
+ * the default controller); NULL removes the controller. Kept across restarts and
+ * copied by wc_model_clone, as the callback is.
+ *
+ * Errors: NULL model (WC_ERR_NULL_POINTER); JSON that does not parse, an unknown
+ * field or a parameter out of range (WC_ERR_INVALID_ARGUMENT, the message names it).
+ *
+ * # Safety
+ * `model` is NULL or a live handle; `params_json` is NULL or NUL-terminated.
+ */
+int wc_model_set_knee_controller(struct WcModel *model, const char *params_json);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus
