@@ -94,6 +94,11 @@
 #define WC_PHASE_DOUBLE_SUPPORT 2
 
 /**
+ * No event yet (WcState's last_event before the first).
+ */
+#define WC_EVENT_NONE -1
+
+/**
  * Event kind 0: the swing knee locks straight (an impact).
  */
 #define WC_EVENT_KNEE_LOCK 0
@@ -205,6 +210,27 @@ typedef struct WcState {
      * Heel strikes so far (the step count).
      */
     int step_count;
+    /**
+     * Which physical leg swings (trails in double support), 1 - stance_leg: the leg
+     * the torque callback's hip and knee torques act on.
+     */
+    int swing_leg;
+    /**
+     * Knee flexion of that leg, sigma - phi (rad, flexion positive; 0 while locked).
+     */
+    double knee_angle;
+    /**
+     * Its rate, sigma_dot - phi_dot (rad/s).
+     */
+    double knee_rate;
+    /**
+     * Kind of the last event (WC_EVENT_*), WC_EVENT_NONE (-1) before the first.
+     */
+    int last_event;
+    /**
+     * Time of the last event (s), 0 before the first.
+     */
+    double last_event_t;
 } WcState;
 
 /**
@@ -849,6 +875,23 @@ int wc_model_get_step_record(const struct WcModel *model, size_t i, struct WcSte
  * signature that stays callable while set.
  */
 int wc_model_set_joint_torque_callback(struct WcModel *model, WcTorqueFn callback, void *user);
+
+/**
+ * Run the project's knee controller (the law of the KneeController FMU) in process:
+ * at every right-hand-side evaluation it reads the phase and the swing (or
+ * trailing) knee's flexion sigma - phi and its rate, picks its state and adds its
+ * knee torque to the torque callback's. `params_json` is a JSON object of
+ * KneeControllerParams (docs/fmu.md; fields left out keep their defaults, "{}" is
+ * the default controller); NULL removes the controller. Kept across restarts and
+ * copied by wc_model_clone, as the callback is.
+ *
+ * Errors: NULL model (WC_ERR_NULL_POINTER); JSON that does not parse, an unknown
+ * field or a parameter out of range (WC_ERR_INVALID_ARGUMENT, the message names it).
+ *
+ * # Safety
+ * `model` is NULL or a live handle; `params_json` is NULL or NUL-terminated.
+ */
+int wc_model_set_knee_controller(struct WcModel *model, const char *params_json);
 
 #ifdef __cplusplus
 }  // extern "C"
