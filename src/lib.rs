@@ -18,6 +18,7 @@ pub mod diagnose;
 pub mod effects;
 pub mod fit;
 pub mod fmi2;
+pub mod fmi3;
 pub mod gait;
 pub mod integrate;
 pub mod inverse;

@@ -1,4 +1,5 @@
-//! Package the FMI 2.0 Co-Simulation FMU: `cargo fmu` writes target/fmu/WalkCycle.fmu.
+//! Package the FMI 2.0 Co-Simulation FMU: `cargo fmu` writes target/fmu/WalkCycle.fmu;
+//! `cargo fmu --fmi3` the FMI 3.0 one, target/fmu/WalkCycle-fmi3.fmu, from the same library.
 //!
 //! The alias runs this binary in release. Run by cargo (the CARGO variable is set),
 //! it asks cargo to build the release cdylib (`cargo build --release --lib`, fresh
@@ -12,8 +13,10 @@ use std::process::{Command, Stdio};
 use walkcycle::fmi2::model_description::generation_date_and_time;
 use walkcycle::fmi2::package::{build_fmu, host_platform, missing_exports};
 
-const USAGE: &str = "usage: walkcycle-fmu [--out FILE.fmu] [--lib LIBRARY]\n\
-  --out  where to write the FMU (default: <target>/fmu/WalkCycle.fmu)\n\
+const USAGE: &str = "usage: walkcycle-fmu [--fmi3] [--out FILE.fmu] [--lib LIBRARY]\n\
+  --fmi3 write the FMI 3.0 Co-Simulation FMU (default: FMI 2.0), from the same library\n\
+  --out  where to write the FMU (default: <target>/fmu/WalkCycle.fmu, with --fmi3\n\
+         <target>/fmu/WalkCycle-fmi3.fmu)\n\
   --lib  the built cdylib to package (default: `cargo build --release --lib`'s when run
          by cargo, else the one next to this program)";
 
@@ -63,17 +66,16 @@ fn run() -> Result<PathBuf, String> {
         .parent()
         .ok_or("this program has no folder")?
         .to_path_buf();
-    let mut out = profile_dir
-        .parent()
-        .unwrap_or(&profile_dir)
-        .join("fmu")
-        .join("WalkCycle.fmu");
+    let fmu_dir = profile_dir.parent().unwrap_or(&profile_dir).join("fmu");
+    let mut out = None;
+    let mut fmi3 = false;
     let mut lib = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = |flag: &str| args.next().ok_or(format!("{flag} needs a value\n{USAGE}"));
         match a.as_str() {
-            "--out" => out = PathBuf::from(value("--out")?),
+            "--out" => out = Some(PathBuf::from(value("--out")?)),
+            "--fmi3" => fmi3 = true,
             "--lib" => lib = Some(PathBuf::from(value("--lib")?)),
             "--" => {}
             "-h" | "--help" => {
@@ -91,7 +93,17 @@ fn run() -> Result<PathBuf, String> {
     let library = std::fs::read(&lib).map_err(|e| {
         format!("cannot read the FMU library {}: {e} (build it with `cargo build --release --lib`, or run `cargo fmu`)", lib.display())
     })?;
-    let missing = missing_exports(&library);
+    let out = out.unwrap_or_else(|| {
+        fmu_dir.join(if fmi3 {
+            "WalkCycle-fmi3.fmu"
+        } else {
+            "WalkCycle.fmu"
+        })
+    });
+    let mut missing = missing_exports(&library);
+    if fmi3 {
+        missing.extend(walkcycle::fmi3::package::missing_exports(&library));
+    }
     if !missing.is_empty() {
         return Err(format!(
             "{} does not export {}: not this crate's cdylib?",
@@ -99,8 +111,15 @@ fn run() -> Result<PathBuf, String> {
             missing.join(", ")
         ));
     }
-    let bytes = build_fmu(&library, platform, &generation_date_and_time())
-        .map_err(|e| format!("cannot build the archive: {e}"))?;
+    let when = generation_date_and_time();
+    let bytes = if fmi3 {
+        let tuple = walkcycle::fmi3::package::platform_tuple()
+            .ok_or("this platform has no FMI 3.0 platform tuple")?;
+        walkcycle::fmi3::package::build_fmu(&library, platform, tuple, &when)
+    } else {
+        build_fmu(&library, platform, &when)
+    }
+    .map_err(|e| format!("cannot build the archive: {e}"))?;
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;

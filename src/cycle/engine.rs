@@ -125,6 +125,18 @@ impl RunState {
     }
 }
 
+/// Where [`Simulation::advance_until_event`] stops at an event instant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventStop {
+    /// Go on through every event (as [`Simulation::advance_to`]).
+    Never,
+    /// Stop at the first event with its map applied (the state just after it).
+    After,
+    /// Stop at the first event before its map (the state just before it); the
+    /// next advance, or [`Simulation::apply_pending_event`], applies it.
+    Before,
+}
+
 /// A walk in progress.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
@@ -420,6 +432,48 @@ impl Simulation {
         t_target: f64,
         extra: Option<&dyn TorqueSource>,
     ) -> Result<(), SimError> {
+        self.advance(t_target, extra, EventStop::Never).map(|_| ())
+    }
+
+    /// As [`advance_to`](Self::advance_to), but stop at the first event instant
+    /// before or at `t_target` as `stop` says; true if it stopped there. A master that
+    /// must see every knee-lock, heel-strike and toe-off at its own time uses this
+    /// (the FMI 3.0 early return).
+    pub fn advance_until_event(
+        &mut self,
+        t_target: f64,
+        stop: EventStop,
+    ) -> Result<bool, SimError> {
+        self.advance(t_target, None, stop)
+    }
+
+    /// Whether the run stands at an event instant whose map is not yet applied
+    /// (after [`EventStop::Before`]).
+    pub fn event_pending(&self) -> bool {
+        self.run
+            .pending
+            .is_some_and(|p| p.event.is_some_and(|(te, _)| te == self.run.t))
+    }
+
+    /// Apply the event the run stands at (after [`EventStop::Before`]); false if none.
+    pub fn apply_pending_event(&mut self) -> Result<bool, SimError> {
+        if !self.event_pending() {
+            return Ok(false);
+        }
+        let watch = self.run.pending.take().and_then(|p| p.event).map(|e| e.1);
+        if let Some(w) = watch {
+            self.handle(w, None)?;
+            self.flag_beyond_range();
+        }
+        Ok(true)
+    }
+
+    fn advance(
+        &mut self,
+        t_target: f64,
+        extra: Option<&dyn TorqueSource>,
+        stop: EventStop,
+    ) -> Result<bool, SimError> {
         if !t_target.is_finite() {
             return Err(SimError::Input(format!(
                 "target time {t_target} is not finite"
@@ -444,11 +498,11 @@ impl Simulation {
                 self.run.t = t_target;
                 self.run.y = pending.dense.eval(t_target);
                 self.flag_beyond_range();
-                return Ok(());
+                return Ok(false);
             }
-            self.run.pending = None;
             match pending.event {
                 None => {
+                    self.run.pending = None;
                     self.run.t = t_stop;
                     self.run.y = pending.dense.end();
                     if self.run.phase != Phase::DoubleSupport
@@ -461,12 +515,22 @@ impl Simulation {
                 Some((te, watch)) => {
                     self.run.t = te;
                     self.run.y = pending.dense.eval(te);
+                    if stop == EventStop::Before {
+                        // The step stays pending: the next advance applies its event.
+                        self.flag_beyond_range();
+                        return Ok(true);
+                    }
+                    self.run.pending = None;
                     self.handle(watch, extra)?;
+                    if stop == EventStop::After {
+                        self.flag_beyond_range();
+                        return Ok(true);
+                    }
                 }
             }
             self.flag_beyond_range();
         }
-        Ok(())
+        Ok(false)
     }
 
     /// Stop the run at `deadline` (None: run to the end): a fit's wall-clock budget then

@@ -22,7 +22,7 @@ pub mod phase;
 mod records;
 mod saved;
 
-pub use engine::Simulation;
+pub use engine::{EventStop, Simulation};
 pub use error::{SimError, UnknownChoice};
 pub use gait::{DoubleSupportTorques, Gait};
 pub use impacts::ImpactLaw;

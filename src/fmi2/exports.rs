@@ -8,7 +8,7 @@
 //! once. NULL pointers, freed instances (best effort) and unknown FMU states are refused.
 #![allow(clippy::missing_safety_doc)]
 
-use super::instance::{Instance, Logger, allowed};
+use super::instance::{Instance, LogSink, Logger, allowed};
 use super::model_description::guid;
 use super::types::*;
 use crate::boundary::panic_text;
@@ -96,7 +96,7 @@ unsafe fn status(
 }
 
 /// `n` elements at `p`, or an error when `p` is NULL with n > 0 (or n is absurd).
-unsafe fn slice<'a, T>(
+pub(crate) unsafe fn slice<'a, T>(
     inst: &Instance,
     func: &str,
     arg: &str,
@@ -116,7 +116,7 @@ unsafe fn slice<'a, T>(
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
-unsafe fn slice_mut<'a, T>(
+pub(crate) unsafe fn slice_mut<'a, T>(
     inst: &Instance,
     func: &str,
     arg: &str,
@@ -137,7 +137,7 @@ unsafe fn slice_mut<'a, T>(
 }
 
 /// Write through an out-pointer, or log and fail on NULL.
-unsafe fn put<T>(inst: &Instance, func: &str, arg: &str, p: *mut T, v: T) -> Status {
+pub(crate) unsafe fn put<T>(inst: &Instance, func: &str, arg: &str, p: *mut T, v: T) -> Status {
     if p.is_null() {
         return inst.error(func, format!("{arg} is NULL"));
     }
@@ -150,7 +150,7 @@ unsafe fn put<T>(inst: &Instance, func: &str, arg: &str, p: *mut T, v: T) -> Sta
 ///
 /// # Safety
 /// Every non-NULL pointer is NUL-terminated (the standard's contract).
-unsafe fn texts<'a>(
+pub(crate) unsafe fn texts<'a>(
     inst: &Instance,
     func: &str,
     arg: &str,

@@ -8,7 +8,7 @@ use super::variables::{
     Binding, Causality, VR_RTOL, VarType, Variable, by_vr, impact_law_from, impact_law_value,
 };
 use crate::config::ModelConfig;
-use crate::cycle::{EventDetail, Gait, Simulation, Snapshot, Warning};
+use crate::cycle::{EventDetail, EventStop, Gait, Simulation, Snapshot, Warning};
 use crate::model::{PARAM_TABLE, ParamError, Params};
 use serde::{Deserialize, Serialize};
 use std::ffi::{CStr, CString, c_void};
@@ -192,7 +192,12 @@ impl LogFlags {
     }
 }
 
-/// The host's logger callback.
+/// Where an instance's messages go: the host's logger of one FMI version.
+pub trait LogSink {
+    fn log(&self, instance: &CStr, status: Status, message: &str);
+}
+
+/// The host's FMI 2.0 logger callback.
 #[derive(Debug, Clone, Copy)]
 pub struct Logger {
     pub func: unsafe extern "C" fn(
@@ -206,7 +211,7 @@ pub struct Logger {
     pub env: fmi2ComponentEnvironment,
 }
 
-fn category_c(s: Status) -> &'static CStr {
+pub fn category_c(s: Status) -> &'static CStr {
     match s {
         Status::Ok => c"logEvents",
         Status::Warning => c"logStatusWarning",
@@ -216,9 +221,9 @@ fn category_c(s: Status) -> &'static CStr {
     }
 }
 
-impl Logger {
+impl LogSink for Logger {
     /// Call the variadic logger with a "%s" format: the text is never a format.
-    pub fn log(&self, instance: &CStr, status: Status, message: &str) {
+    fn log(&self, instance: &CStr, status: Status, message: &str) {
         let text = CString::new(message.replace('\0', "\u{FFFD}")).expect("NULs were replaced");
         // SAFETY: the host gave this function pointer for this signature; every
         // string passed is NUL-terminated and outlives the call.
@@ -239,7 +244,7 @@ impl Logger {
 pub struct Instance {
     magic: u64,
     name: CString,
-    logger: Logger,
+    logger: Box<dyn LogSink>,
     log_flags: LogFlags,
     mode: Mode,
     config: Config,
@@ -248,6 +253,10 @@ pub struct Instance {
     stop_time: Option<f64>,
     time: f64,
     terminated: bool,
+    /// The last step stopped at an event before its end (FMI 3.0 early return).
+    stopped_early: bool,
+    /// Where the get functions may be called (FMI 3.0 adds Instantiated).
+    get_mask: u32,
     sim: Option<Simulation>,
     /// Outputs at the current instant (cleared by anything that changes them).
     cache: Option<Snapshot>,
@@ -267,11 +276,11 @@ struct StateBox {
 type R<T = ()> = Result<T, String>;
 
 impl Instance {
-    pub fn new(name: &CStr, logger: Logger, logging_on: bool) -> Self {
+    pub fn new(name: &CStr, logger: impl LogSink + 'static, logging_on: bool) -> Self {
         Instance {
             magic: INSTANCE_MAGIC,
             name: name.to_owned(),
-            logger,
+            logger: Box::new(logger),
             log_flags: LogFlags::new(logging_on),
             mode: Mode::Instantiated,
             config: Config::default(),
@@ -280,11 +289,19 @@ impl Instance {
             stop_time: None,
             time: 0.0,
             terminated: false,
+            stopped_early: false,
+            get_mask: allowed::GET,
             sim: None,
             cache: None,
             states: Vec::new(),
             strings: Vec::new(),
         }
+    }
+
+    /// Let the get functions read start values in Instantiated (FMI 3.0 allows it,
+    /// FMI 2.0 does not).
+    pub fn allow_get_when_instantiated(&mut self) {
+        self.get_mask |= Mode::Instantiated.bit();
     }
 
     pub fn is_valid(&self) -> bool {
@@ -555,7 +572,7 @@ impl Instance {
     /// stay valid until the next fmi2GetString on this instance.
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [fmi2String]) -> Status {
         const F: &str = "fmi2GetString";
-        if let Err(s) = self.check(F, allowed::GET) {
+        if let Err(s) = self.check(F, self.get_mask) {
             return s;
         }
         self.strings.clear();
@@ -615,7 +632,7 @@ impl Instance {
         out: &mut [T],
         convert: impl Fn(f64) -> T,
     ) -> Status {
-        if let Err(s) = self.check(func, allowed::GET) {
+        if let Err(s) = self.check(func, self.get_mask) {
             return s;
         }
         let mut snap = None;
@@ -633,7 +650,7 @@ impl Instance {
 
     /// Boolean and String: the model has none, so any value reference is unknown.
     pub fn get_none(&mut self, func: &str, kind: &str, vrs: &[u32]) -> Status {
-        if let Err(s) = self.check(func, allowed::GET) {
+        if let Err(s) = self.check(func, self.get_mask) {
             return s;
         }
         self.no_variables_of_kind(func, kind, vrs)
@@ -739,6 +756,13 @@ impl Instance {
     // ---- stepping --------------------------------------------------------------
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        self.step_until(t, h, EventStop::Never)
+    }
+
+    /// fmi2DoStep's step from `t` by `h`, stopping at the first knee-lock, heel-strike
+    /// or toe-off instant as `stop` says (FMI 3.0's early return): the instance's time
+    /// is then the event's; [`Instance::stopped_early`] tells.
+    pub fn step_until(&mut self, t: f64, h: f64, stop: EventStop) -> Status {
         const F: &str = "fmi2DoStep";
         if let Err(s) = self.check(F, allowed::DO_STEP) {
             return s;
@@ -784,7 +808,7 @@ impl Instance {
         let Some(sim) = self.sim.as_mut() else {
             return self.internal_error(F, "no simulation in Step Complete");
         };
-        let (n_events, n_warnings) = (sim.events().len(), sim.warnings().len());
+        let counts = (sim.events().len(), sim.warnings().len());
         // Where the absolute time resolves the step, follow the master's clock exactly
         // (t + h − startTime); at a large startTime it does not (at 1e12 s, t + 1 ms is
         // off by 12 %), and the simulation goes on by h from its own time instead.
@@ -795,9 +819,55 @@ impl Instance {
         };
         let result = sim
             .set_joint_torques(self.inputs)
-            .and_then(|()| sim.advance_to(target_rel));
+            .and_then(|()| sim.advance_until_event(target_rel, stop));
+        let stopped = matches!(result, Ok(true)) && sim.time() < target_rel;
+        self.after_advance(F, target, counts, result.map(|_| stopped))
+    }
+
+    /// Apply the event the walk stands at after a step that stopped before it
+    /// ([`EventStop::Before`]); `func` names the caller in messages. Ok if there is none.
+    pub fn apply_pending_event(&mut self, func: &str) -> Status {
+        if let Err(s) = self.check(func, allowed::DO_STEP) {
+            return s;
+        }
+        let Some(sim) = self.sim.as_mut() else {
+            return self.internal_error(func, "no simulation in Step Complete");
+        };
+        let counts = (sim.events().len(), sim.warnings().len());
+        let result = sim.apply_pending_event().map(|_| true);
+        let now = self.time;
+        self.after_advance(func, now, counts, result)
+    }
+
+    /// Whether the walk stands at an event instant whose map is not yet applied.
+    pub fn event_pending(&self) -> bool {
+        self.sim.as_ref().is_some_and(Simulation::event_pending)
+    }
+
+    /// Whether the last step stopped at an event before its end.
+    pub fn stopped_early(&self) -> bool {
+        self.stopped_early
+    }
+
+    /// Whether the walk has ended (the step that ended it returned fmi2Discard).
+    pub fn walk_ended(&self) -> bool {
+        self.terminated
+    }
+
+    /// Log the events and warnings after `counts` (events, warnings) of the run, and
+    /// settle the instance's time and mode after an advance towards `target` (absolute)
+    /// that returned `result` (Ok(true): it stopped at an event before `target`).
+    fn after_advance(
+        &mut self,
+        func: &str,
+        target: f64,
+        (n_events, n_warnings): (usize, usize),
+        result: Result<bool, crate::cycle::SimError>,
+    ) -> Status {
+        let t0 = self.start_time;
         self.cache = None;
-        let sim = self.sim.as_ref().expect("checked above");
+        self.stopped_early = false;
+        let sim = self.sim.as_ref().expect("checked by the caller");
         if self.log_flags.events {
             for e in &sim.events()[n_events..] {
                 let msg = format!(
@@ -821,13 +891,19 @@ impl Instance {
         let reached = t0 + sim.time();
         let end = sim.end_reason().map(|r| r.message());
         for w in &new_warnings {
-            self.log(Status::Warning, &format!("{F}: {w}"));
+            self.log(Status::Warning, &format!("{func}: {w}"));
         }
-        if let Err(e) = result {
-            self.mode = Mode::Error;
-            self.time = reached;
-            return self.error(F, format!("the simulation failed at t = {reached} s: {e}"));
-        }
+        let stopped = match result {
+            Ok(stopped) => stopped,
+            Err(e) => {
+                self.mode = Mode::Error;
+                self.time = reached;
+                return self.error(
+                    func,
+                    format!("the simulation failed at t = {reached} s: {e}"),
+                );
+            }
+        };
         if let Some(reason) = end {
             self.mode = Mode::StepFailed;
             self.terminated = true;
@@ -835,14 +911,15 @@ impl Instance {
             self.log(
                 Status::Discard,
                 &format!(
-                    "{F}: the walk ended at t = {reached} s, inside the step to {target} s: {reason}; {}. \
+                    "{func}: the walk ended at t = {reached} s, inside the step to {target} s: {reason}; {}. \
                      fmi2GetBooleanStatus(fmi2Terminated) is true, fmi2GetRealStatus(fmi2LastSuccessfulTime) = {reached}",
                     inputs_text(self.inputs)
                 ),
             );
             return Status::Discard;
         }
-        self.time = target;
+        self.stopped_early = stopped;
+        self.time = if stopped { reached } else { target };
         // A joint beyond its anatomical range is among the run's warnings (once per joint).
         if new_warnings.is_empty() {
             Status::Ok

@@ -120,11 +120,11 @@ pub fn xs_date_time(unix_s: i64) -> String {
     )
 }
 
-struct Xml {
-    w: Writer<Vec<u8>>,
+pub(crate) struct Xml {
+    pub(crate) w: Writer<Vec<u8>>,
 }
 
-type Attrs<'a> = &'a [(&'a str, String)];
+pub(crate) type Attrs<'a> = &'a [(&'a str, String)];
 
 impl Xml {
     fn tag<'a>(name: &'a str, attrs: Attrs) -> BytesStart<'a> {
@@ -134,24 +134,24 @@ impl Xml {
         }
         t
     }
-    fn start(&mut self, name: &str, attrs: Attrs) {
+    pub(crate) fn start(&mut self, name: &str, attrs: Attrs) {
         self.w
             .write_event(Event::Start(Self::tag(name, attrs)))
             .expect("writing to memory");
     }
-    fn empty(&mut self, name: &str, attrs: Attrs) {
+    pub(crate) fn empty(&mut self, name: &str, attrs: Attrs) {
         self.w
             .write_event(Event::Empty(Self::tag(name, attrs)))
             .expect("writing to memory");
     }
-    fn end(&mut self, name: &str) {
+    pub(crate) fn end(&mut self, name: &str) {
         self.w
             .write_event(Event::End(BytesEnd::new(name)))
             .expect("writing to memory");
     }
 }
 
-fn a(k: &'static str, v: impl ToString) -> (&'static str, String) {
+pub(crate) fn a(k: &'static str, v: impl ToString) -> (&'static str, String) {
     (k, v.to_string())
 }
 
@@ -216,6 +216,50 @@ pub fn structure() -> (Vec<usize>, Vec<usize>) {
     (outputs, initial)
 }
 
+/// UnitDefinitions: the same elements in FMI 2.0 and 3.0.
+pub(crate) fn unit_definitions(x: &mut Xml) {
+    x.start("UnitDefinitions", &[]);
+    for u in units_in_use() {
+        x.start("Unit", &[a("name", u.name)]);
+        let base: Vec<(&str, String)> = [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)]
+            .into_iter()
+            .filter(|(_, e)| *e != 0)
+            .map(|(k, e)| (k, e.to_string()))
+            .collect();
+        x.empty("BaseUnit", &base);
+        for (name, factor) in u.display {
+            x.empty(
+                "DisplayUnit",
+                &[a("name", name), a("factor", fmt_real(*factor))],
+            );
+        }
+        x.end("Unit");
+    }
+    x.end("UnitDefinitions");
+}
+
+/// LogCategories and DefaultExperiment: the same elements in FMI 2.0 and 3.0
+/// (`names` puts the descriptions in the version's function names).
+pub(crate) fn log_categories_and_default_experiment(x: &mut Xml, names: fn(&str) -> String) {
+    x.start("LogCategories", &[]);
+    for (name, description) in LOG_CATEGORIES {
+        x.empty(
+            "Category",
+            &[a("name", name), a("description", names(description))],
+        );
+    }
+    x.end("LogCategories");
+
+    x.empty(
+        "DefaultExperiment",
+        &[
+            a("startTime", fmt_real(DEFAULT_START_TIME)),
+            a("stopTime", fmt_real(DEFAULT_STOP_TIME)),
+            a("stepSize", fmt_real(DEFAULT_STEP_SIZE)),
+        ],
+    );
+}
+
 /// The whole modelDescription.xml.
 pub fn generate(generation_date_and_time: &str) -> String {
     let mut x = Xml {
@@ -247,24 +291,7 @@ pub fn generate(generation_date_and_time: &str) -> String {
         .collect();
     x.empty("CoSimulation", &caps);
 
-    x.start("UnitDefinitions", &[]);
-    for u in units_in_use() {
-        x.start("Unit", &[a("name", u.name)]);
-        let base: Vec<(&str, String)> = [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)]
-            .into_iter()
-            .filter(|(_, e)| *e != 0)
-            .map(|(k, e)| (k, e.to_string()))
-            .collect();
-        x.empty("BaseUnit", &base);
-        for (name, factor) in u.display {
-            x.empty(
-                "DisplayUnit",
-                &[a("name", name), a("factor", fmt_real(*factor))],
-            );
-        }
-        x.end("Unit");
-    }
-    x.end("UnitDefinitions");
+    unit_definitions(&mut x);
 
     x.start("TypeDefinitions", &[]);
     for (name, description, items) in ENUMERATIONS {
@@ -284,23 +311,7 @@ pub fn generate(generation_date_and_time: &str) -> String {
     }
     x.end("TypeDefinitions");
 
-    x.start("LogCategories", &[]);
-    for (name, description) in LOG_CATEGORIES {
-        x.empty(
-            "Category",
-            &[a("name", name), a("description", description)],
-        );
-    }
-    x.end("LogCategories");
-
-    x.empty(
-        "DefaultExperiment",
-        &[
-            a("startTime", fmt_real(DEFAULT_START_TIME)),
-            a("stopTime", fmt_real(DEFAULT_STOP_TIME)),
-            a("stepSize", fmt_real(DEFAULT_STEP_SIZE)),
-        ],
-    );
+    log_categories_and_default_experiment(&mut x, str::to_string);
 
     x.start("ModelVariables", &[]);
     for v in variables() {
