@@ -9,10 +9,13 @@ reference for the event times).
 
 import os
 import pathlib
+import re
+import shutil
 import subprocess
 
 import numpy as np
 import pytest
+import fmpy
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
@@ -152,6 +155,20 @@ def test_the_fmi3_fmu_validates_and_has_the_fmi2_variables(fmu3_path, md3, md):
     assert v3 == v2
     [time] = [v for v in md3.modelVariables if v.causality == "independent"]
     assert time.name == "time" and time.valueReference not in v2.values()
+
+
+def test_the_binary_exports_every_function_of_the_fmi3_header(unzipdir3):
+    if shutil.which("nm") is None:
+        pytest.skip("nm is not installed")
+    header = pathlib.Path(fmpy.__file__).parent / "c-code" / "fmi3Functions.h"
+    declared = set(re.findall(r"#define (fmi3\w+)\s+fmi3FullName", header.read_text()))
+    assert len(declared) > 70
+    out = subprocess.run(
+        ["nm", "-D", "--defined-only", f"{unzipdir3}/binaries/x86_64-linux/WalkCycle.so"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    names = {line.split()[2] for line in out.splitlines() if len(line.split()) == 3}
+    assert {n for n in names if n.startswith("fmi3")} == declared
 
 
 def test_without_the_flags_the_fmi3_fmu_walks_as_the_fmi2_one(fmu3_path, fmu_path, md):

@@ -34,7 +34,7 @@ def test_archive_holds_description_binary_and_documentation(fmu_path, md):
     assert md.guid in html
 
 
-def test_binary_exports_exactly_the_fmi2_functions(unzipdir):
+def test_binary_exports_exactly_the_fmi2_functions_beside_fmi3_and_the_c_abi(unzipdir):
     if shutil.which("nm") is None:
         pytest.skip("nm is not installed")
     out = subprocess.run(
@@ -43,7 +43,8 @@ def test_binary_exports_exactly_the_fmi2_functions(unzipdir):
     ).stdout
     names = {line.split()[2] for line in out.splitlines() if len(line.split()) == 3}
     assert {n for n in names if n.startswith("fmi2")} == EXPORTED
-    assert all(n.startswith(("fmi2", "wc_")) for n in names), sorted(names - EXPORTED)
+    # The same library carries the FMI 3.0 export (tests/fmu/test_fmi3.py) and the C ABI.
+    assert all(n.startswith(("fmi2", "fmi3", "wc_")) for n in names), sorted(names - EXPORTED)
 
 
 def test_description_declares_capabilities_units_and_structure(md):
