@@ -382,7 +382,7 @@ fn header_is_c99_and_cpp_and_documented() {
 }
 
 #[test]
-fn cdylib_exports_only_wc_and_fmi2_names() {
+fn cdylib_exports_only_wc_fmi2_and_fmi3_names() {
     let out = Command::new("nm")
         .args(["-D", "--defined-only"])
         .arg(&built().lib)
@@ -398,8 +398,19 @@ fn cdylib_exports_only_wc_and_fmi2_names() {
         .collect();
     let foreign: Vec<_> = names
         .iter()
-        .filter(|n| !n.starts_with("wc_") && !n.starts_with("fmi2"))
+        .filter(|n| !n.starts_with("wc_") && !n.starts_with("fmi2") && !n.starts_with("fmi3"))
         .collect();
+    // The FMI 3.0 export of the same library: exactly its list.
+    let fmi3: BTreeSet<&str> = names
+        .iter()
+        .map(String::as_str)
+        .filter(|n| n.starts_with("fmi3"))
+        .collect();
+    let listed: BTreeSet<&str> = walkcycle::fmi3::exports::EXPORTED_FUNCTIONS
+        .iter()
+        .copied()
+        .collect();
+    assert_eq!(fmi3, listed);
     assert!(
         foreign.is_empty(),
         "unexpected exported symbols: {foreign:?}"

@@ -81,16 +81,30 @@ pub fn build_fmu(
     platform: Platform,
     generation_date_and_time: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
+    let binary = format!(
+        "binaries/{}/{MODEL_IDENTIFIER}.{}",
+        platform.folder, platform.fmu_binary_ext
+    );
+    archive(
+        &model_description::generate(generation_date_and_time),
+        &binary,
+        library,
+    )
+}
+
+/// An .fmu archive: `model_description`, `library` at `binary` and the documentation
+/// (FMI 2.0 and 3.0 differ only in the first two).
+pub fn archive(
+    model_description: &str,
+    binary: &str,
+    library: &[u8],
+) -> zip::result::ZipResult<Vec<u8>> {
     let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
     let text = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .unix_permissions(0o644);
     zip.start_file("modelDescription.xml", text)?;
-    zip.write_all(model_description::generate(generation_date_and_time).as_bytes())?;
-    let binary = format!(
-        "binaries/{}/{MODEL_IDENTIFIER}.{}",
-        platform.folder, platform.fmu_binary_ext
-    );
+    zip.write_all(model_description.as_bytes())?;
     zip.start_file(binary, text.unix_permissions(0o755))?;
     zip.write_all(library)?;
     zip.start_file("documentation/index.html", text)?;
@@ -100,7 +114,12 @@ pub fn build_fmu(
 
 /// Does `library` look like a build of this crate's FMU binary (exports every fmi2 name)?
 pub fn missing_exports(library: &[u8]) -> Vec<&'static str> {
-    super::exports::EXPORTED_FUNCTIONS
+    missing_names(library, super::exports::EXPORTED_FUNCTIONS)
+}
+
+/// The `names` that `library` does not contain as NUL-terminated symbol names.
+pub fn missing_names(library: &[u8], names: &[&'static str]) -> Vec<&'static str> {
+    names
         .iter()
         .copied()
         .filter(|name| {

@@ -3,10 +3,7 @@
 
 use super::model_description;
 use crate::fmi2::model_description::MODEL_IDENTIFIER;
-use crate::fmi2::package::{Platform, documentation_html};
-use std::io::{Cursor, Write};
-use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, ZipWriter};
+use crate::fmi2::package::{Platform, archive, missing_names};
 
 /// FMI 3.0's platform tuple (`<arch>-<os>`) for the platform this was built for.
 pub fn platform_tuple() -> Option<&'static str> {
@@ -35,34 +32,18 @@ pub fn build_fmu(
     tuple: &str,
     generation_date_and_time: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
-    let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
-    let text = SimpleFileOptions::default()
-        .compression_method(CompressionMethod::Deflated)
-        .unix_permissions(0o644);
-    zip.start_file("modelDescription.xml", text)?;
-    zip.write_all(model_description::generate(generation_date_and_time).as_bytes())?;
     let binary = format!(
         "binaries/{tuple}/{MODEL_IDENTIFIER}.{}",
         platform.fmu_binary_ext
     );
-    zip.start_file(binary, text.unix_permissions(0o755))?;
-    zip.write_all(library)?;
-    zip.start_file("documentation/index.html", text)?;
-    zip.write_all(documentation_html().as_bytes())?;
-    Ok(zip.finish()?.into_inner())
+    archive(
+        &model_description::generate(generation_date_and_time),
+        &binary,
+        library,
+    )
 }
 
 /// The fmi3 names `library` lacks (empty: a build of this crate's FMU binary).
 pub fn missing_exports(library: &[u8]) -> Vec<&'static str> {
-    super::exports::EXPORTED_FUNCTIONS
-        .iter()
-        .copied()
-        .filter(|name| {
-            let mut needle = name.as_bytes().to_vec();
-            needle.push(0);
-            !library
-                .windows(needle.len())
-                .any(|w| w == needle.as_slice())
-        })
-        .collect()
+    missing_names(library, super::exports::EXPORTED_FUNCTIONS)
 }
