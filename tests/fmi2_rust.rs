@@ -334,7 +334,8 @@ fn the_cdylib_exports_only_fmi2_and_wc_names() {
     }
     let stray: Vec<&&str> = names
         .iter()
-        .filter(|n| !n.starts_with("fmi2") && !n.starts_with("wc_"))
+        // The FMI 3.0 export shares the library (tests/fmi3_rust.rs, tests/c_abi.rs).
+        .filter(|n| !n.starts_with("fmi2") && !n.starts_with("fmi3") && !n.starts_with("wc_"))
         .collect();
     assert!(stray.is_empty(), "unexpected exports: {stray:?}");
     let fmi: Vec<&&str> = names.iter().filter(|n| n.starts_with("fmi2")).collect();
