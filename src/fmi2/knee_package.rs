@@ -3,7 +3,7 @@
 //! and a short documentation/index.html with the variable table. Built beside the
 //! walker's by `cargo fmu`.
 
-use super::package::{Platform, fmu_archive};
+use super::package::{Platform, archive};
 use knee_controller::model_description::{self, MODEL_IDENTIFIER, guid};
 use knee_controller::variables::markdown_table;
 
@@ -38,11 +38,14 @@ pub fn build_knee_fmu(
     platform: Platform,
     generation_date_and_time: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
-    fmu_archive(
+    let binary = format!(
+        "binaries/{}/{MODEL_IDENTIFIER}.{}",
+        platform.folder, platform.fmu_binary_ext
+    );
+    archive(
         &model_description::generate(generation_date_and_time),
-        MODEL_IDENTIFIER,
+        &binary,
         library,
-        platform,
         &documentation_html(),
     )
 }

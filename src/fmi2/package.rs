@@ -81,22 +81,25 @@ pub fn build_fmu(
     platform: Platform,
     generation_date_and_time: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
-    fmu_archive(
+    let binary = format!(
+        "binaries/{}/{MODEL_IDENTIFIER}.{}",
+        platform.folder, platform.fmu_binary_ext
+    );
+    archive(
         &model_description::generate(generation_date_and_time),
-        MODEL_IDENTIFIER,
+        &binary,
         library,
-        platform,
         &documentation_html(),
     )
 }
 
-/// An FMU archive: modelDescription.xml, the binary as
-/// binaries/<platform>/<model_identifier>.<ext>, documentation/index.html.
-pub fn fmu_archive(
+/// An .fmu archive: `model_description`, `library` at `binary` and
+/// documentation/index.html (the walker's FMI 2.0 and 3.0 builds and the knee
+/// controller differ only in these).
+pub fn archive(
     model_description: &str,
-    model_identifier: &str,
+    binary: &str,
     library: &[u8],
-    platform: Platform,
     documentation_html: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
     let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
@@ -105,10 +108,6 @@ pub fn fmu_archive(
         .unix_permissions(0o644);
     zip.start_file("modelDescription.xml", text)?;
     zip.write_all(model_description.as_bytes())?;
-    let binary = format!(
-        "binaries/{}/{model_identifier}.{}",
-        platform.folder, platform.fmu_binary_ext
-    );
     zip.start_file(binary, text.unix_permissions(0o755))?;
     zip.write_all(library)?;
     zip.start_file("documentation/index.html", text)?;
@@ -118,7 +117,12 @@ pub fn fmu_archive(
 
 /// Does `library` look like a build of this crate's FMU binary (exports every fmi2 name)?
 pub fn missing_exports(library: &[u8]) -> Vec<&'static str> {
-    super::exports::EXPORTED_FUNCTIONS
+    missing_names(library, super::exports::EXPORTED_FUNCTIONS)
+}
+
+/// The `names` that `library` does not contain as NUL-terminated symbol names.
+pub fn missing_names(library: &[u8], names: &[&'static str]) -> Vec<&'static str> {
+    names
         .iter()
         .copied()
         .filter(|name| {
