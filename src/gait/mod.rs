@@ -5,6 +5,7 @@
 
 pub mod optimize;
 pub mod periodic;
+mod reshoot;
 pub mod svg;
 pub mod sweep;
 
@@ -16,7 +17,8 @@ use crate::cycle::{
 use crate::fit::shoot::{ShootSetup, jacobian, shoot};
 use crate::model::walker::{BodyPlan, Layout, Leg};
 use crate::model::{Model, Params, Walker};
-use nalgebra::{Matrix2x3, Vector3};
+use nalgebra::{Matrix2x3, Matrix3, Vector3};
+use reshoot::{WarmShot, reshoot};
 use serde::{Deserialize, Serialize};
 
 /// The four gait parameters.
@@ -348,6 +350,11 @@ fn guesses(q0: &[f64; 3], target: &[f64; 3], t: f64) -> Vec<Option<[f64; 3]>> {
     ]
 }
 
+/// The fixed point's tolerance on the stance angle (rad): the cycle then closes to
+/// about this, far inside the 1e-6 rad a walk must close to, while a tighter one only
+/// chases the integrator's last digits for a few more evaluations.
+const FIXED_POINT_TOL_RAD: f64 = 1e-10;
+
 /// Hip torques tried, evenly over ± the plausible limit, for a double support of D.
 const TORQUE_SCAN: usize = 9;
 
@@ -359,6 +366,8 @@ struct Step {
     target: [f64; 3],
     shot: crate::fit::shoot::ShootReport,
     setup: ShootSetup,
+    /// ∂q(T)/∂q̇0 near q̇0 (Broyden's), to re-shoot the next θ0 from.
+    jacobian: Option<Matrix3<f64>>,
     hip_torque_nm: f64,
     /// The stance angle the double support reaches toe-off with (rad).
     theta_at_toe_off: f64,
@@ -380,7 +389,10 @@ fn try_walk(g: &GaitParams, settings: &WalkSettings) -> Result<WalkReport, Infea
     let mut last: Option<Step> = None;
     let mut reason: Option<Infeasible> = None;
     let gap = |theta0: f64| {
-        let warm = last.as_ref().map(|st| st.qd0);
+        // The next θ0 starts from the last one's swing, Jacobian and hip torque.
+        let warm = last
+            .as_ref()
+            .map(|st| (st.qd0, st.jacobian, st.hip_torque_nm));
         match step_at(g, settings, &params, theta0, warm) {
             Ok(st) => {
                 let r = st.theta_at_toe_off - theta0;
@@ -393,7 +405,7 @@ fn try_walk(g: &GaitParams, settings: &WalkSettings) -> Result<WalkReport, Infea
             }
         }
     };
-    let root = periodic::secant_root(gap, symmetric, symmetric - 0.02, 1e-12, 30);
+    let root = periodic::secant_root(gap, symmetric, symmetric - 0.02, FIXED_POINT_TOL_RAD, 30);
     let (Some(theta0), Some(step)) = (root, last) else {
         return Err(reason.unwrap_or_else(|| Infeasible::NoDoubleSupport {
             detail: "no toe-off stance angle is reached again by its own double support \
@@ -424,31 +436,58 @@ fn step_at(
     settings: &WalkSettings,
     params: &Params,
     theta0: f64,
-    warm: Option<[f64; 3]>,
+    warm: Option<([f64; 3], Option<Matrix3<f64>>, f64)>,
 ) -> Result<Step, Infeasible> {
     let (s, a) = (g.step_length_m, g.toe_off_angle_rad);
     let q0 = toe_off_configuration_at(params, s, a, theta0)?;
     let target = heel_strike_configuration(params, s)?;
     let t_swing = g.swing_time_s();
+    let warm_tau = warm.map(|w| w.2);
+    let setup_from = |guess: Option<[f64; 3]>| ShootSetup {
+        params: *params,
+        layout: Layout::default(),
+        options: settings.options,
+        q0_rad: q0,
+        target_rad: target,
+        swing_time_s: t_swing,
+        guess_rad_s: guess,
+        max_iterations: settings.max_iterations,
+        tolerance_rad: settings.tolerance_rad,
+    };
+    // Near the last θ0 its swing is a few quasi-Newton steps away.
+    if let Some((qd_warm, Some(j), _)) = warm {
+        let ws = WarmShot {
+            qdot0_rad_s: qd_warm,
+            jacobian: j,
+        };
+        let setup = setup_from(Some(qd_warm));
+        if let Some((shot, j)) = reshoot(&setup, &ws) {
+            let st = step_from(g, settings, params, (q0, target), setup, shot, warm_tau);
+            if let Ok(st) = st {
+                return Ok(Step {
+                    jacobian: Some(j),
+                    ..st
+                });
+            }
+        }
+    }
     let mut first = None;
     let starts = warm
+        .map(|w| w.0)
         .into_iter()
         .map(Some)
         .chain(guesses(&q0, &target, t_swing));
     for guess in starts {
-        let setup = ShootSetup {
-            params: *params,
-            layout: Layout::default(),
-            options: settings.options,
-            q0_rad: q0,
-            target_rad: target,
-            swing_time_s: t_swing,
-            guess_rad_s: guess,
-            max_iterations: settings.max_iterations,
-            tolerance_rad: settings.tolerance_rad,
+        let setup = setup_from(guess);
+        let (shot, j) = match shoot_from_guess(&setup) {
+            Ok(found) => found,
+            Err(e) => {
+                first.get_or_insert(e);
+                continue;
+            }
         };
-        match step_from(g, settings, params, q0, target, setup) {
-            Ok(st) => return Ok(st),
+        match step_from(g, settings, params, (q0, target), setup, shot, warm_tau) {
+            Ok(st) => return Ok(Step { jacobian: j, ..st }),
             Err(e) => {
                 first.get_or_insert(e);
             }
@@ -457,20 +496,44 @@ fn step_at(
     Err(first.expect("at least one guess"))
 }
 
+/// The swing from a start guess: quasi-Newton from the central-difference Jacobian at
+/// the guess (about a dozen swings), else the damped Newton solve of `fit::shoot`
+/// (seven swings an iteration). Returns the Jacobian near the solution when known.
+fn shoot_from_guess(
+    setup: &ShootSetup,
+) -> Result<(crate::fit::shoot::ShootReport, Option<Matrix3<f64>>), Infeasible> {
+    let guess = setup.guess_rad_s.unwrap_or_else(|| {
+        std::array::from_fn(|i| (setup.target_rad[i] - setup.q0_rad[i]) / setup.swing_time_s)
+    });
+    if let Ok(j) = jacobian(setup, &Vector3::from(guess)) {
+        let ws = WarmShot {
+            qdot0_rad_s: guess,
+            jacobian: j,
+        };
+        if let Some((shot, j)) = reshoot(setup, &ws) {
+            return Ok((shot, Some(j)));
+        }
+    }
+    let shot = shoot(setup).map_err(|e| Infeasible::NoShootingSolution {
+        detail: e.to_string(),
+    })?;
+    Ok((shot, None))
+}
+
+/// The step of a shot swing: its heel strike checked, then the hip torque that makes
+/// the double support last D (from `warm_tau`, the last θ0's torque, when given).
 fn step_from(
     g: &GaitParams,
     settings: &WalkSettings,
     params: &Params,
-    q0: [f64; 3],
-    target: [f64; 3],
+    (q0, target): ([f64; 3], [f64; 3]),
     setup: ShootSetup,
+    shot: crate::fit::shoot::ShootReport,
+    warm_tau: Option<f64>,
 ) -> Result<Step, Infeasible> {
     let a = g.toe_off_angle_rad;
     let t_swing = g.swing_time_s();
     let t_double = g.step_length_m / g.speed_m_s - t_swing;
-    let shot = shoot(&setup).map_err(|e| Infeasible::NoShootingSolution {
-        detail: e.to_string(),
-    })?;
     shot.knee_lock_t_s.ok_or(Infeasible::KneeNeverLocks)?;
     let qd0 = shot.qdot0_rad_s;
 
@@ -542,8 +605,43 @@ fn step_from(
             }
         }
     };
-    // Scan the plausible torques for a bracket of D, then solve inside it.
     let limit_nm = settings.max_torque_nm_per_kg * params.total_mass_kg;
+    // Near the last θ0's torque the secant method needs no bracket.
+    let warm_root = warm_tau
+        .and_then(|t0| periodic::secant_root(&late, t0, t0 + 1e-3 * limit_nm, 1e-11, 20))
+        .filter(|t| t.abs() <= limit_nm);
+    let tau = match warm_root {
+        Some(tau) => tau,
+        None => solve_torque_by_scan(&late, limit_nm, t_double, &heel_down)?,
+    };
+    let y = ends
+        .borrow()
+        .iter()
+        .rev()
+        .find(|(t, _)| *t == tau)
+        .expect("the root was a toe-off")
+        .1;
+    Ok(Step {
+        q0,
+        qd0,
+        target,
+        shot,
+        setup,
+        jacobian: None,
+        hip_torque_nm: tau,
+        theta_at_toe_off: y[0],
+        q_at_toe_off: [y[0], y[1], y[2]],
+    })
+}
+
+/// Scan the plausible hip torques for a bracket of D, then solve inside it; `late(τ)`
+/// is the double support's duration under τ less D (None: the heel came down).
+fn solve_torque_by_scan(
+    late: &impl Fn(f64) -> Option<f64>,
+    limit_nm: f64,
+    t_double: f64,
+    heel_down: &std::cell::Cell<Option<(f64, f64)>>,
+) -> Result<f64, Infeasible> {
     let scan: Vec<(f64, Option<f64>)> = (0..TORQUE_SCAN)
         .map(|i| {
             let tau = limit_nm * (2.0 * i as f64 / (TORQUE_SCAN - 1) as f64 - 1.0);
@@ -578,7 +676,7 @@ fn step_from(
             },
         });
     };
-    let tau = periodic::secant_root(late, tau_lo, tau_hi, 1e-11, 40).ok_or_else(|| {
+    periodic::secant_root(late, tau_lo, tau_hi, 1e-11, 40).ok_or_else(|| {
         Infeasible::NoDoubleSupport {
             detail: match heel_down.get() {
                 Some((tau, t_s)) => format!(
@@ -588,23 +686,6 @@ fn step_from(
                 None => format!("no hip torque makes the double support last D = {t_double:.4} s"),
             },
         }
-    })?;
-    let y = ends
-        .borrow()
-        .iter()
-        .rev()
-        .find(|(t, _)| *t == tau)
-        .expect("the root was a toe-off")
-        .1;
-    Ok(Step {
-        q0,
-        qd0,
-        target,
-        shot,
-        setup,
-        hip_torque_nm: tau,
-        theta_at_toe_off: y[0],
-        q_at_toe_off: [y[0], y[1], y[2]],
     })
 }
 

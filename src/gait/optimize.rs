@@ -18,11 +18,13 @@ pub struct Bounds {
     pub upper: [f64; 3],
 }
 
+/// The default box holds the swing fractions where the model's walks repeat: its
+/// double support lasts only a few hundredths of a second (docs/gait.md).
 impl Default for Bounds {
     fn default() -> Self {
         Self {
-            lower: [0.2, 0.3, 5f64.to_radians()],
-            upper: [1.2, 0.9, 60f64.to_radians()],
+            lower: [0.2, 0.8, 5f64.to_radians()],
+            upper: [1.2, 0.95, 60f64.to_radians()],
         }
     }
 }
