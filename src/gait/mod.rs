@@ -389,6 +389,9 @@ fn try_walk(g: &GaitParams, settings: &WalkSettings) -> Result<WalkReport, Infea
     let mut last: Option<Step> = None;
     let mut reason: Option<Infeasible> = None;
     let gap = |theta0: f64| {
+        if let Some(st) = last.as_ref().filter(|st| st.q0[0] == theta0) {
+            return Some(st.theta_at_toe_off - theta0);
+        }
         // The next θ0 starts from the last one's swing, Jacobian and hip torque.
         let warm = last
             .as_ref()
@@ -405,7 +408,13 @@ fn try_walk(g: &GaitParams, settings: &WalkSettings) -> Result<WalkReport, Infea
             }
         }
     };
-    let root = periodic::secant_root(gap, symmetric, symmetric - 0.02, FIXED_POINT_TOL_RAD, 30);
+    // The stance angle is set mostly by the double support, little by where it starts:
+    // one fixed-point iteration from the symmetric θ0 is the secant's second point.
+    let mut gap = gap;
+    let root = match gap(symmetric) {
+        Some(r) => periodic::secant_root(gap, symmetric, symmetric + r, FIXED_POINT_TOL_RAD, 30),
+        None => None,
+    };
     let (Some(theta0), Some(step)) = (root, last) else {
         return Err(reason.unwrap_or_else(|| Infeasible::NoDoubleSupport {
             detail: "no toe-off stance angle is reached again by its own double support \
