@@ -36,11 +36,16 @@
 //! # bodies of each leg, replacing the Dempster thigh and shank:
 //! bodies = [{ segment = "shank", position_frac = 1.0, mass_kg = 1e-9, inertia_kgm2 = 0.0 }]
 //! ```
+//!
+//! `[legs.left]` and `[legs.right]` give one physical leg its own segments and knee
+//! (a prosthetic leg), kept through every leg swap: see [`legs`].
+
+pub mod legs;
 
 use crate::cycle::{Gait, ImpactLaw, SimOptions, ToeOffRule};
 use crate::effects::{ActiveEffect, Effect, EffectParam};
 use crate::integrate::Method;
-use crate::model::walker::{BodyPlan, BodySpec, Layout, MAX_LEG_BODIES, Segment, StanceLeg};
+use crate::model::walker::{BodyPlan, BodySpec, Layout, Leg, MAX_LEG_BODIES, Segment, StanceLeg};
 use crate::model::{Errata, Model, Params};
 use std::path::Path;
 use std::sync::Arc;
@@ -318,9 +323,31 @@ impl ModelConfig {
                     apply_layout(&mut self.layout, &mut self.bodies, table)
                         .map_err(|m| err(format!("[layout] {m}")))?;
                 }
+                "legs" => {
+                    for (name, v) in table {
+                        let leg = match name.as_str() {
+                            "left" => Leg::Left,
+                            "right" => Leg::Right,
+                            _ => {
+                                return Err(err(format!(
+                                    "[legs] unknown leg '{name}' (known: left, right)"
+                                )));
+                            }
+                        };
+                        let t = v.as_table().ok_or_else(|| {
+                            err(format!("[legs.{name}] must be a table like [legs.{name}]"))
+                        })?;
+                        legs::apply_leg(
+                            self.bodies.per_leg.get_mut(leg),
+                            t,
+                            &crate::prosthesis::preset_text,
+                        )
+                        .map_err(|m| err(format!("[legs.{name}] {m}")))?;
+                    }
+                }
                 _ => {
                     return Err(err(format!(
-                        "unknown section [{section}] (known: params, gait, options, effects, thesis, layout)"
+                        "unknown section [{section}] (known: params, gait, options, effects, thesis, layout, legs)"
                     )));
                 }
             }

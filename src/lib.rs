@@ -23,6 +23,7 @@ pub mod integrate;
 pub mod inverse;
 pub mod model;
 pub mod passive;
+pub mod prosthesis;
 pub mod requests;
 pub mod shard;
 pub mod signal;

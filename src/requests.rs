@@ -25,6 +25,7 @@ use std::sync::Arc;
 
 pub mod inverse;
 pub mod muscles;
+pub mod prosthesis;
 pub mod simulate;
 pub mod trial_batch;
 pub use inverse::{InverseDynamicsRequest, InverseSwing, run_inverse_dynamics};

@@ -537,6 +537,7 @@ fn the_bodies_of_the_model_change_the_torques_and_leave_no_remainder_on_their_ow
         ]),
         hip_mass_kg: Some(40.0),
         kneeless: false,
+        ..BodyPlan::default()
     };
     let mut s = Synthesis::trial_like();
     s.noise_deg = 0.0;

@@ -418,6 +418,8 @@ fn the_thesis_layout_as_explicit_bodies_is_the_same_chain() {
         ]),
         hip_mass_kg: Some(d.m_upper),
         kneeless: false,
+
+        ..BodyPlan::default()
     };
     let a = Walker::new(&p);
     let b = Walker::build_with(&p, &Layout::default(), &plan, Leg::Left);

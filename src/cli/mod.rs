@@ -15,6 +15,7 @@ mod muscles;
 mod muscles_report;
 mod profile_report;
 mod progress;
+mod prosthesis;
 mod report;
 mod simulate;
 mod stepwise_report;
@@ -56,6 +57,9 @@ enum Command {
     InverseDynamics(inverse::InverseArgs),
     /// A trial's EMG envelopes against the active joint torques of its swings.
     Muscles(muscles::MusclesArgs),
+    /// Design a prosthetic leg whose swing matches the sound leg's: a map of knee and
+    /// shank designs, the best one, each target's error and the hip work.
+    Prosthesis(prosthesis::ProsthesisArgs),
     /// Synthetic measurements from the model with hidden effects and noise (CSV).
     Generate(diagnose::GenerateArgs),
     /// Find toe-off velocities that reach a target configuration at time T (shooting).
@@ -144,6 +148,7 @@ pub fn main() -> i32 {
         Command::Demo(a) => done(demo::run(&a)),
         Command::InverseDynamics(a) => done(inverse::run(&a)),
         Command::Muscles(a) => done(muscles::run(&a)),
+        Command::Prosthesis(a) => prosthesis::run(&a),
         Command::Generate(a) => done(diagnose::run_generate(&a)),
         Command::Shoot(a) => done(fit::run_shoot(&a)),
         Command::LimitCycle(a) => done(limit_cycle::run(&a)),

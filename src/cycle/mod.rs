@@ -8,7 +8,7 @@
 //! step books, warnings, end reasons, snapshots), `engine` (the run's state,
 //! integration, event location), `events` (what each event does to the run and its
 //! books), `passive_mode` (the passive heel strike), `saved` (a run as bytes),
-//! `phase` (the equations of each phase), `impacts` (the impact maps).
+//! `phase` (the equations of each phase), `impacts` (the impact maps), `symmetry` (books per leg, left/right asymmetry).
 
 pub mod anatomy;
 mod engine;
@@ -21,6 +21,7 @@ mod passive_mode;
 pub mod phase;
 mod records;
 mod saved;
+pub mod symmetry;
 
 pub use engine::Simulation;
 pub use error::{SimError, UnknownChoice};
@@ -32,3 +33,4 @@ pub use records::{
     EndReason, Event, EventDetail, EventKind, Fall, Snapshot, StepRecord, Warning, as_messages,
     energy_lost_j,
 };
+pub use symmetry::{LegBooks, Symmetry};

@@ -5,6 +5,7 @@ use crate::integrate::{IntegrationError, OdeSystem};
 use crate::model::Walker;
 use crate::model::chain::ChainPoint;
 use crate::model::dynamics::{Accel, ConstraintRow, accelerations};
+use crate::model::legs::KneeTorque;
 use crate::model::walker::{HIP, KNEE};
 use nalgebra::{SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -150,12 +151,24 @@ impl PhaseSystem<'_> {
         }
     }
 
+    /// The swing (or trailing) leg's knee device at (q, q̇), if its leg has one
+    /// (a prosthetic knee's damping and spring on the knee flexion σ − φ).
+    pub fn knee_device(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> Option<KneeTorque> {
+        self.walker
+            .knee_device
+            .as_ref()
+            .map(|k| k.torque(q[1] - q[2], qd[1] - qd[2]))
+    }
+
     /// Accelerations and the constraint multiplier at a state.
     pub fn accel(&self, t: f64, y: &State) -> Result<(Accel<3>, [f64; 2]), IntegrationError> {
         let (q, qd) = (q_of(y), qd_of(y));
         let tau = self.joint_torques(t, y)?;
         let joints = &self.walker.chain.joints;
-        let q_extra = tau[0] * joints[HIP].w + tau[1] * joints[KNEE].w;
+        let mut q_extra = tau[0] * joints[HIP].w + tau[1] * joints[KNEE].w;
+        if let Some(k) = self.knee_device(&q, &qd) {
+            q_extra += k.torque_nm * joints[KNEE].w;
+        }
         let (rows, n) = self.rows(&q, &qd);
         let acc =
             accelerations(&self.walker.chain, &q, &qd, &q_extra, &rows[..n]).ok_or_else(|| {
@@ -237,6 +250,12 @@ impl OdeSystem<8> for PhaseSystem<'_> {
         }
         dy[VISCOUS_LOSS_J] = self.walker.chain.dissipation_rate(&qd);
         dy[INPUT_WORK_J] = tau[0] * joints[HIP].w.dot(&qd) + tau[1] * joints[KNEE].w.dot(&qd);
+        // A knee device's damping dissipates (booked with the viscosity); its spring's
+        // work on the leg is booked as input work.
+        if let Some(k) = self.knee_device(&q_of(y), &qd) {
+            dy[VISCOUS_LOSS_J] += k.dissipation_w;
+            dy[INPUT_WORK_J] += k.spring_power_w;
+        }
         if dy.iter().all(|v| v.is_finite()) {
             Ok(dy)
         } else {

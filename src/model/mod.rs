@@ -5,10 +5,12 @@ pub mod chain;
 mod definition;
 pub mod dynamics;
 pub mod errata;
+pub mod legs;
 pub mod params;
 pub mod walker;
 
 pub use definition::{Model, ModelError};
 pub use errata::{Errata, Erratum};
+pub use legs::{KneeSpec, KneeStage, LateSwing, LegSpec, Legs};
 pub use params::{PARAM_TABLE, ParamError, Params};
 pub use walker::Walker;

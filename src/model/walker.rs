@@ -13,6 +13,7 @@
 
 use super::chain::{Body, Chain, ChainPoint, CoordKind, Joint};
 use super::errata::Errata;
+use super::legs::{KneeSpec, Legs};
 use super::params::{Derived, Params, Short};
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -187,10 +188,15 @@ pub struct BodyPlan {
     /// The knee is locked for good (a straight-leg walker): every swing is locked.
     #[serde(default)]
     pub kneeless: bool,
+    /// Each physical leg's own segments and knee (`[legs.left]`, `[legs.right]`),
+    /// kept through the leg swap; the default is both legs alike.
+    #[serde(default, skip_serializing_if = "Legs::is_default")]
+    pub per_leg: Legs,
 }
 
 impl BodyPlan {
     pub fn validate(&self) -> Result<(), String> {
+        self.per_leg.validate()?;
         if let Some(m) = self.hip_mass_kg
             && !mass_in_range(m)
         {
@@ -263,6 +269,27 @@ pub struct Walker {
     pub derived: Derived,
     /// The knee is locked permanently ([`BodyPlan::kneeless`]).
     pub kneeless: bool,
+    /// The swing (or trailing) leg's knee law beyond its viscosity, when its leg has
+    /// one ([`KneeSpec::has_device`]): a prosthetic knee.
+    pub knee_device: Option<KneeSpec>,
+}
+
+/// One leg's thigh, shank and whole length (m): its own where its [`LegSpec`]
+/// gives them, else the parameters' (the whole length then exactly L).
+///
+/// [`LegSpec`]: super::legs::LegSpec
+pub fn leg_lengths(p: &Params, plan: &BodyPlan, leg: Leg) -> (f64, f64, f64) {
+    let d = p.derived();
+    let spec = plan.per_leg.get(leg);
+    let l1 = spec.thigh.and_then(|s| s.length_m);
+    let l2 = spec.shank.and_then(|s| s.length_m);
+    match (l1, l2) {
+        (None, None) => (d.l1, d.l2, d.l),
+        (a, b) => {
+            let (l1, l2) = (a.unwrap_or(d.l1), b.unwrap_or(d.l2));
+            (l1, l2, l1 + l2)
+        }
+    }
 }
 
 /// The bodies of one leg: Dempster's thigh and shank and the leg's added masses.
@@ -274,16 +301,17 @@ pub fn leg_bodies(p: &Params, layout: &Layout, leg: Leg) -> Vec<LegBody> {
 /// thigh and shank) and the leg's added masses.
 pub fn leg_bodies_with(p: &Params, layout: &Layout, plan: &BodyPlan, leg: Leg) -> Vec<LegBody> {
     let d = p.derived();
+    let (l1, l2, _) = leg_lengths(p, plan, leg);
+    let seg_len = |s: Segment| match s {
+        Segment::Thigh => l1,
+        Segment::Shank => l2,
+    };
     let mut v = match &plan.legs {
         Some(specs) => specs
             .iter()
             .map(|b| LegBody {
                 segment: b.segment,
-                distance_m: b.position_frac
-                    * match b.segment {
-                        Segment::Thigh => d.l1,
-                        Segment::Shank => d.l2,
-                    },
+                distance_m: b.position_frac * seg_len(b.segment),
                 mass_kg: b.mass_kg,
                 inertia_kgm2: b.inertia_kgm2,
             })
@@ -303,14 +331,39 @@ pub fn leg_bodies_with(p: &Params, layout: &Layout, plan: &BodyPlan, leg: Leg) -
             },
         ],
     };
+    let own = plan.per_leg.get(leg);
+    if !own.is_default() {
+        if own.thigh.is_some_and(|s| s.length_m.is_some()) && plan.legs.is_none() {
+            // Dempster's thigh centre scales with the thigh's own length.
+            v[0].distance_m = p.thigh_com_frac * l1;
+        }
+        if own.shank.is_some_and(|s| s.length_m.is_some()) && plan.legs.is_none() {
+            v[1].distance_m = p.shank_com_frac * l2;
+        }
+        for (seg, spec) in [(Segment::Thigh, own.thigh), (Segment::Shank, own.shank)] {
+            if let Some(s) = spec {
+                v.retain(|b| b.segment != seg);
+                v.push(LegBody {
+                    segment: seg,
+                    distance_m: s.com_frac * seg_len(seg),
+                    mass_kg: s.mass_kg,
+                    inertia_kgm2: s.inertia_kgm2,
+                });
+            }
+        }
+        if let Some(f) = own.foot {
+            v.push(LegBody {
+                segment: Segment::Shank,
+                distance_m: l2,
+                mass_kg: f.mass_kg,
+                inertia_kgm2: f.inertia_kgm2,
+            });
+        }
+    }
     for a in layout.added.iter().filter(|a| a.leg == leg) {
-        let length = match a.segment {
-            Segment::Thigh => d.l1,
-            Segment::Shank => d.l2,
-        };
         v.push(LegBody {
             segment: a.segment,
-            distance_m: a.position_frac * length,
+            distance_m: a.position_frac * seg_len(a.segment),
             mass_kg: a.mass_kg,
             inertia_kgm2: 0.0,
         });
@@ -336,7 +389,9 @@ impl Walker {
     /// the sum of all bodies without added masses.
     pub fn build_with(p: &Params, layout: &Layout, plan: &BodyPlan, stance: Leg) -> Self {
         let mut d = p.derived();
-        if let Some(specs) = &plan.legs {
+        if !plan.per_leg.is_default() {
+            d = two_leg_derived(p, plan, stance);
+        } else if let Some(specs) = &plan.legs {
             let plain = leg_bodies_with(p, &Layout::default(), plan, Leg::Left);
             let sum = |seg: Segment| {
                 let m: f64 = plain
@@ -366,16 +421,20 @@ impl Walker {
             d.m_total = m + 2.0 * d.m1;
         }
         let swing = stance.other();
+        // Each leg's own lengths (the parameters' unless its leg gives them): the hip
+        // stands on the stance leg, the knee and ankle hang from the swing leg's.
+        let (st_l1, _, st_l) = leg_lengths(p, plan, stance);
+        let (sw_l1, sw_l2, _) = leg_lengths(p, plan, swing);
         let mut bodies = vec![Body {
             name: "upper_body".into(),
             mass_kg: d.m_upper,
-            point: ChainPoint::new([-d.l, 0.0, 0.0]),
+            point: ChainPoint::new([-st_l, 0.0, 0.0]),
             inertia: None,
         }];
         // Distance of a leg body from the hip along the straight leg.
         let from_hip = |b: &LegBody| match b.segment {
             Segment::Thigh => b.distance_m,
-            Segment::Shank => d.l1 + b.distance_m,
+            Segment::Shank => st_l1 + b.distance_m,
         };
         let stance_bodies = leg_bodies_with(p, layout, plan, stance);
         let inertia = |i: f64, k: usize| (i > 0.0).then_some((i, k));
@@ -391,7 +450,7 @@ impl Walker {
                 bodies.push(Body {
                     name: "stance_leg".into(),
                     mass_kg: m,
-                    point: ChainPoint::new([-(d.l - z), 0.0, 0.0]),
+                    point: ChainPoint::new([-(st_l - z), 0.0, 0.0]),
                     inertia: inertia(i, 0),
                 });
             }
@@ -400,7 +459,7 @@ impl Walker {
                     bodies.push(Body {
                         name: format!("stance_{k}"),
                         mass_kg: b.mass_kg,
-                        point: ChainPoint::new([-(d.l - from_hip(b)), 0.0, 0.0]),
+                        point: ChainPoint::new([-(st_l - from_hip(b)), 0.0, 0.0]),
                         inertia: inertia(b.inertia_kgm2, 0),
                     });
                 }
@@ -408,8 +467,8 @@ impl Walker {
         }
         for (k, b) in leg_bodies_with(p, layout, plan, swing).iter().enumerate() {
             let (coeff, seg) = match b.segment {
-                Segment::Thigh => ([-d.l, b.distance_m, 0.0], 1),
-                Segment::Shank => ([-d.l, d.l1, b.distance_m], 2),
+                Segment::Thigh => ([-st_l, b.distance_m, 0.0], 1),
+                Segment::Shank => ([-st_l, sw_l1, b.distance_m], 2),
             };
             bodies.push(Body {
                 name: format!("swing_{k}"),
@@ -418,6 +477,7 @@ impl Walker {
                 inertia: inertia(b.inertia_kgm2, seg),
             });
         }
+        let swing_knee = plan.per_leg.get(swing).knee;
         let joints = vec![
             Joint {
                 name: "ankle",
@@ -432,7 +492,7 @@ impl Walker {
             },
             Joint {
                 name: "knee",
-                b_nms: p.b3,
+                b_nms: swing_knee.viscosity_nms.unwrap_or(p.b3),
                 w: Vector3::new(0.0, 1.0, -1.0),
             },
         ];
@@ -445,13 +505,14 @@ impl Walker {
                 gravity: Vector2::new(g * p.slope_rad.sin(), -g * p.slope_rad.cos()),
                 gravity_sign: Vector3::from(layout.errata.gravity_sign()),
             },
-            hip: ChainPoint::new([-d.l, 0.0, 0.0]),
-            knee: ChainPoint::new([-d.l, d.l1, 0.0]),
-            ankle: ChainPoint::new([-d.l, d.l1, d.l2]),
+            hip: ChainPoint::new([-st_l, 0.0, 0.0]),
+            knee: ChainPoint::new([-st_l, sw_l1, 0.0]),
+            ankle: ChainPoint::new([-st_l, sw_l1, sw_l2]),
             foot_length_m: d.foot,
             toe_off_angle_rad: p.toe_off_angle_rad,
             derived: d,
             kneeless: plan.kneeless,
+            knee_device: swing_knee.has_device().then_some(swing_knee),
         }
     }
 
@@ -485,6 +546,41 @@ impl Walker {
             },
         }
     }
+}
+
+/// `derived` of a walker whose legs differ: m2, m3, z1, z2 and the segment lengths
+/// l1, l2 are the swing leg's, m1, z and l the stance leg's, m_upper the hip mass (the
+/// plan's, else M_U of the parameters) and m_total all bodies without added masses.
+fn two_leg_derived(p: &Params, plan: &BodyPlan, stance: Leg) -> Derived {
+    let mut d = p.derived();
+    let swing = stance.other();
+    let plain = |leg: Leg| leg_bodies_with(p, &Layout::default(), plan, leg);
+    let (sw, st) = (plain(swing), plain(stance));
+    let mass = |v: &[LegBody]| v.iter().map(|b| b.mass_kg).sum::<f64>();
+    let sum = |seg: Segment| {
+        let on: Vec<&LegBody> = sw.iter().filter(|b| b.segment == seg).collect();
+        let m: f64 = on.iter().map(|b| b.mass_kg).sum();
+        let mz: f64 = on.iter().map(|b| b.mass_kg * b.distance_m).sum();
+        (m, if m > 0.0 { mz / m } else { 0.0 })
+    };
+    let ((m2, z1), (m3, z2)) = (sum(Segment::Thigh), sum(Segment::Shank));
+    let (st_l1, _, st_l) = leg_lengths(p, plan, stance);
+    let (sw_l1, sw_l2, _) = leg_lengths(p, plan, swing);
+    let m1 = mass(&st);
+    let from_hip = |b: &LegBody| match b.segment {
+        Segment::Thigh => b.distance_m,
+        Segment::Shank => st_l1 + b.distance_m,
+    };
+    d.z = st.iter().map(|b| b.mass_kg * from_hip(b)).sum::<f64>() / m1;
+    d.m_upper = match (plan.hip_mass_kg, &plan.legs) {
+        (Some(m), _) => m,
+        (None, Some(_)) => 0.0,
+        (None, None) => d.m_upper,
+    };
+    d.m_total = d.m_upper + m1 + mass(&sw);
+    (d.m1, d.m2, d.m3, d.z1, d.z2) = (m1, m2, m3, z1, z2);
+    (d.l, d.l1, d.l2) = (st_l, sw_l1, sw_l2);
+    d
 }
 
 /// A point of the pinned chain expressed with a floating base (unit coefficients on x_b, y_b).

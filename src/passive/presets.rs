@@ -44,6 +44,7 @@ pub fn simplest_walker(mass_ratio: f64, slope_rad: f64) -> Result<PassiveWalker,
         }]),
         hip_mass_kg: Some(1.0),
         kneeless: true,
+        ..BodyPlan::default()
     };
     PassiveWalker::new(
         p,
@@ -97,6 +98,7 @@ pub fn hsu_chen_kneed() -> Result<PassiveWalker, PassiveError> {
         ]),
         hip_mass_kg: Some(0.5),
         kneeless: false,
+        ..BodyPlan::default()
     };
     PassiveWalker::new(
         p,

@@ -1,0 +1,158 @@
+//! `walkcycle prosthesis`: which knee and shank make the prosthetic swing match the
+//! sound leg's.
+
+use super::args::ModelArgs;
+use crate::requests::prosthesis::{ProsthesisDoc, ProsthesisRequest, run_prosthesis};
+use clap::Args;
+use std::fmt::Write as _;
+
+#[derive(Args, Debug)]
+#[command(after_help = "Examples:\n  \
+    walkcycle prosthesis --prosthesis hale-1990-transfemoral\n  \
+    walkcycle prosthesis --prosthesis hale-1990-transfemoral --free knee.flexion_damping_nms=0:5,knee.extension_damping_nms=0:5 --grid 20 --json\n  \
+    walkcycle prosthesis --model subject.toml --prosthesis osl-walking --free knee.late_swing.extension_damping_nms,shank.mass_kg\n\n\
+    The subject's sound side is the model (--model, --preset, --param; the left leg and the \
+    built-in toe-off state unless the model file says otherwise); the prosthesis replaces \
+    the right leg's shank, foot and knee. Both swings start from the same toe-off state; the \
+    targets are the sound swing's time, peak knee flexion and its timing, knee angle at heel \
+    strike and the energy lost at the knee stop. The design map runs every grid design \
+    (--grid points per free parameter, bounds included), then a bounded compass search \
+    refines the best. The result is 'reached' when the best design's swing time is within 2 % \
+    and its peak knee flexion within 3 deg of the sound swing's; otherwise the command says \
+    how close it got and ends with status 1. Hip work is the swing leg's kinetic energy at \
+    toe-off (the walker's swing is ballistic). See docs/prosthesis.md.")]
+pub struct ProsthesisArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The prosthesis preset (data/prostheses/NAME.toml).
+    #[arg(long, value_name = "NAME", default_value = "hale-1990-transfemoral")]
+    pub prosthesis: String,
+    /// Design parameters to vary, NAME or NAME=LO:HI, comma-separated (knee.flexion_damping_nms,
+    /// knee.extension_damping_nms, knee.spring_nm_per_rad, knee.spring_rest_deg,
+    /// knee.late_swing.extension_damping_nms, knee.late_swing.spring_nm_per_rad,
+    /// shank.mass_kg, shank.com_frac, shank.inertia_kgm2).
+    #[arg(
+        long,
+        value_name = "LIST",
+        default_value = "knee.flexion_damping_nms,knee.extension_damping_nms"
+    )]
+    pub free: String,
+    /// Grid points per free parameter of the design map.
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    pub grid: usize,
+    /// Print exactly the JSON document (schema walkcycle.prosthesis/1).
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn request(a: &ProsthesisArgs) -> Result<ProsthesisRequest, String> {
+    let mut req = ProsthesisRequest::new(a.model.resolve()?, &a.prosthesis);
+    req.free = a
+        .free
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect();
+    req.grid_per_param = a.grid;
+    Ok(req)
+}
+
+/// 0 when the targets are reached, 1 when the design space cannot reach them.
+pub fn run(a: &ProsthesisArgs) -> Result<i32, String> {
+    let req = request(a)?;
+    let designs = req.grid_per_param.pow(req.free.len() as u32);
+    let bar = super::progress::bar(designs, "designs");
+    let doc = run_prosthesis(&req, &|| bar.inc(1)).map_err(|e| e.flag_text())?;
+    bar.finish_and_clear();
+    if a.json {
+        super::print_json(&doc)?;
+    } else {
+        print!("{}", summary(&doc));
+    }
+    if !doc.reached {
+        eprintln!("walkcycle: {}", doc.verdict);
+        return Ok(1);
+    }
+    Ok(0)
+}
+
+/// The sound swing, the preset's and the best design's, as a table.
+pub fn summary(d: &ProsthesisDoc) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "prosthesis {} on the right leg; {} designs mapped ({} per parameter), {} more in the local search",
+        d.prosthesis,
+        d.map.len(),
+        d.grid_per_param,
+        d.best.local_evaluations
+    );
+    let _ = writeln!(
+        o,
+        "{:<10} {:>12} {:>16} {:>12} {:>14} {:>14} {:>12}",
+        "swing",
+        "swing time s",
+        "peak knee deg",
+        "peak at %",
+        "knee at HS deg",
+        "knee stop J",
+        "hip work J"
+    );
+    let row = |o: &mut String, name: &str, m: &crate::prosthesis::design::SwingMetrics| {
+        let _ = writeln!(
+            o,
+            "{:<10} {:>12.4} {:>16.2} {:>12.1} {:>14.2} {:>14.3} {:>12.3}",
+            name,
+            m.swing_time_s,
+            m.peak_knee_flexion_deg,
+            100.0 * m.peak_knee_flexion_at_frac,
+            m.knee_at_heel_strike_deg,
+            m.knee_stop_loss_j,
+            m.hip_work_j
+        );
+    };
+    row(&mut o, "sound", &d.sound);
+    if let Some(m) = &d.preset.metrics {
+        row(&mut o, "preset", m);
+    }
+    row(&mut o, "best", &d.best.swing);
+    let _ = writeln!(o, "best design:");
+    for f in &d.free {
+        let _ = writeln!(
+            o,
+            "  {:<40} {:>10.4} {} (bounds {} to {})",
+            f.name, d.best.values[f.name], f.unit, f.lower, f.upper
+        );
+    }
+    let _ = writeln!(
+        o,
+        "errors: swing time {:+.2} %, peak knee flexion {:+.2} deg, its timing {:+.1} % of the swing, hip work x{:.3} of the sound swing's",
+        100.0 * d.best.swing_time_error,
+        d.best.peak_knee_flexion_error_deg,
+        100.0 * d.best.errors.peak_knee_flexion_timing_error,
+        d.best.hip_work_ratio
+    );
+    for s in &d.sensitivities {
+        let _ = writeln!(
+            o,
+            "  d/d {:<36} swing time {:+.4} s, peak knee {:+.3} deg, hip work {:+.4} J per {}",
+            s.param,
+            s.swing_time_s_per_unit,
+            s.peak_knee_flexion_deg_per_unit,
+            s.hip_work_j_per_unit,
+            s.unit
+        );
+    }
+    let sy = &d.walk.symmetry;
+    let _ = writeln!(
+        o,
+        "walk with the best design: {} complete steps ({}); step time asymmetry {:+.2} %, step length asymmetry {:+.2} % (right against left)",
+        d.walk.complete_steps,
+        d.walk.end,
+        100.0 * sy.step_time_asymmetry,
+        100.0 * sy.step_length_asymmetry
+    );
+    let _ = writeln!(o, "{}", d.verdict);
+    o
+}
