@@ -127,7 +127,7 @@ fn model_file_errors_name_the_file_and_key() {
         .to_string();
     assert_eq!(
         e,
-        "m.toml: unknown section [param] (known: params, gait, options, effects, thesis, layout)"
+        "m.toml: unknown section [param] (known: params, gait, options, effects, thesis, layout, legs)"
     );
     let e = cfg
         .clone()
