@@ -25,6 +25,7 @@ pub mod inverse;
 pub mod knee_control;
 pub mod model;
 pub mod passive;
+pub mod prosthesis;
 pub mod requests;
 pub mod shard;
 pub mod signal;

@@ -27,6 +27,7 @@ pub mod inverse;
 pub mod joint;
 pub mod joint_diagnosis;
 pub mod muscles;
+pub mod prosthesis;
 pub mod simulate;
 pub mod trial_batch;
 pub use inverse::{InverseDynamicsRequest, InverseSwing, run_inverse_dynamics};
