@@ -29,8 +29,9 @@ use walkcycle::requests::muscles::{MusclesRequest, run_muscles};
 use walkcycle::requests::simulate::{SimulateRequest, gait_by_name, run_simulation};
 use walkcycle::requests::trial_batch::{TrialInput, legs, trial_batch_files};
 use walkcycle::requests::{
-    FitRequest, InverseDynamicsRequest, RequestError, RequestErrorKind, fit_document,
-    model_from_toml_text, run_diagnosis, run_fit, run_inverse_dynamics,
+    FitRequest, InverseDynamicsRequest, JointDiagnosisRequest, RequestError, RequestErrorKind,
+    fit_document, model_from_toml_text, run_diagnosis, run_fit, run_inverse_dynamics,
+    run_joint_diagnosis,
 };
 use walkcycle::shard::Shard;
 
@@ -436,6 +437,27 @@ fn joint_fit_json(
     })
 }
 
+/// Many swings of a subject diagnosed jointly (batch files, JSON), one stepwise path
+/// per leg: the document `walkcycle diagnose --stepwise --joint --json` prints. Ctrl-C
+/// cancels it.
+#[pyfunction]
+#[pyo3(signature = (files_json, model=None, options_json=None, trial=None))]
+fn joint_diagnosis_json(
+    py: Python<'_>,
+    files_json: &str,
+    model: Option<PyRef<'_, Model>>,
+    options_json: Option<&str>,
+    trial: Option<HashMap<String, String>>,
+) -> PyResult<String> {
+    let swings = batch_files(files_json)?;
+    let template = batch_template(model.as_deref(), options_json, trial, true)?;
+    let cancel = template.budget.cancel.clone();
+    detached(py, Some(cancel), move || {
+        let req = JointDiagnosisRequest { template, swings };
+        pretty(&run_joint_diagnosis(&req, &|| {})?)
+    })
+}
+
 /// Muscles against torques: the JSON document `walkcycle muscles --json` prints, with
 /// the options of [`MusclesRequest::from_json`] and the trial dict's reading options.
 #[pyfunction]
@@ -824,6 +846,7 @@ fn _walkcycle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(swing_csv, m)?)?;
     m.add_function(wrap_pyfunction!(request_json, m)?)?;
     m.add_function(wrap_pyfunction!(joint_fit_json, m)?)?;
+    m.add_function(wrap_pyfunction!(joint_diagnosis_json, m)?)?;
     m.add_function(wrap_pyfunction!(muscles_json, m)?)?;
     m.add_function(wrap_pyfunction!(inverse_dynamics_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

@@ -49,6 +49,7 @@ __all__ = [
     "Diagnosis",
     "InverseDynamics",
     "JointFitResult",
+    "JointDiagnosis",
     "Muscles",
     "BatchResult",
     "read_trial",
@@ -454,6 +455,13 @@ class JointFitResult(Result):
     ``rms_deg``, ``samples``, and the ``input`` it came from), ``converged``."""
 
 
+class JointDiagnosis(Result):
+    """Many swings of a subject diagnosed together (schema walkcycle.joint_diagnosis/1):
+    ``legs`` (per leg its stepwise ``path``, each step with every swing's ``rms_deg``,
+    the final effects with their shared values and on how many swings each helps),
+    ``single_swing_legs``, ``skipped_swings`` and the subject's ``walkers``."""
+
+
 class Muscles(Result):
     """Muscles against torques (schema walkcycle.muscles/1): ``channels`` (``used``:
     each channel taken, its ``leg``, ``muscle``, ``why``, ``unit``, ``rate_hz``;
@@ -666,7 +674,7 @@ def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
              max_effects: Optional[int] = None, accept_implausible: bool = False,
              time_offset_s: float = 0.0, max_seconds: float = 60.0,
              thesis_erratum: Iterable[str] = (), leg: str = "both",
-             swing: Optional[int] = None, thesis_walker: bool = False):
+             swing: Optional[int] = None, thesis_walker: bool = False, joint: bool = False):
     """Diagnose a measured swing: fit the baseline and every candidate effect and say
     which physical effect is missing, as ``walkcycle diagnose`` does.
 
@@ -684,6 +692,12 @@ def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
     filtered
         The angles are filtered (inverse kinematics, Plug-in Gait): the marker-angle
         floor.
+    joint
+        With ``stepwise``: one story per subject, as ``walkcycle diagnose --stepwise
+        --joint``: every complete swing of the trial(s) in ``data`` (a trial, its path,
+        or a list of trial and CSV paths) diagnosed together, one path per leg, the
+        passive and measurement effects shared by the leg's swings. Returns a
+        :class:`JointDiagnosis`.
     thesis_walker
         A swing of a trial whose markers or model give joint centres is diagnosed
         against the walker scaled to the subject (``L`` and ``L1_frac`` from the
@@ -702,6 +716,12 @@ def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
     options = _diagnose_options(stepwise, added_mass, anchor_toe_off, noise_deg, filtered,
                                 max_effects, accept_implausible, time_offset_s, max_seconds,
                                 thesis_erratum, thesis_walker)
+    if joint:
+        if not stepwise:
+            raise OptionError("joint: a joint diagnosis is a stepwise one: give stepwise=True")
+        files, topts = _joint_files(data, leg, swing)
+        return JointDiagnosis(
+            _native.joint_diagnosis_json(files, _native_model(model), options, topts))
     out = _run("diagnose", data, model, options, leg, swing)
     return out if isinstance(out, BatchResult) else Diagnosis(out)
 

@@ -36,6 +36,9 @@ def request_json(kind: str, data: Union[_Path, _Arrays], model: Optional[Model] 
 def joint_fit_json(files_json: str, model: Optional[Model] = ...,
                    options_json: Optional[str] = ...,
                    trial: Optional[dict[str, str]] = ...) -> str: ...
+def joint_diagnosis_json(files_json: str, model: Optional[Model] = ...,
+                         options_json: Optional[str] = ...,
+                         trial: Optional[dict[str, str]] = ...) -> str: ...
 def muscles_json(path: _Path, model: Optional[Model] = ..., options_json: Optional[str] = ...,
                  trial: Optional[dict[str, str]] = ...) -> str: ...
 def inverse_dynamics_json(data: Union[_Path, _Arrays], model: Optional[Model] = ...,

@@ -329,7 +329,7 @@ pub const ENUMERATIONS: &[EnumType] = &[
     ),
     (
         "EventKind",
-        "events located inside fmi2DoStep (the C ABI's WC_EVENT_* numbers)",
+        "events located inside the step of the co-simulation (the C ABI's WC_EVENT_* numbers)",
         &[
             ("none", -1, "no event yet"),
             ("knee_lock", 0, "the swing knee locked straight"),

@@ -64,3 +64,24 @@ def test_a_c3d_swing_is_diagnosed_on_the_subjects_walker_unless_thesis_walker(tm
     assert 0.7 < walker["L"] < 0.9 and 0.3 < walker["L1_frac"] < 0.6
     assert subject["baseline"]["rms_deg"] != thesis["baseline"]["rms_deg"]
     assert np.isfinite(subject["baseline"]["rms_deg"])
+
+
+OPENSIM_IK = "data/opensim/subject01/subject01_walk_IK.mot"
+OPENSIM_GRF = "data/opensim/subject01/subject01_walk_grf.mot"
+
+
+def test_a_joint_stepwise_diagnosis_is_the_clis_document_one_story_per_leg():
+    expected = cli_json("diagnose", "--data", OPENSIM_IK, "--grf", OPENSIM_GRF, "--leg", "both",
+                        "--stepwise", "--joint", "--max-effects", "1", "--json")
+    trial = walkcycle.read_trial(OPENSIM_IK, grf=OPENSIM_GRF)
+    got = walkcycle.diagnose(trial, stepwise=True, joint=True, max_effects=1)
+    assert isinstance(got, walkcycle.JointDiagnosis)
+    assert_same_document(got.to_dict(), expected)
+    assert got.schema == "walkcycle.joint_diagnosis/1"
+    # One path per leg, each step with the RMS of every swing of that leg.
+    assert {leg["leg"] for leg in got.legs} == {"left", "right"}
+    for leg in got.legs:
+        for step in leg["path"]:
+            assert len(step["swing_rms_deg_after"]) == len(leg["swings"]) >= 2
+    with pytest.raises(walkcycle.OptionError, match="stepwise=True"):
+        walkcycle.diagnose(trial, joint=True)
