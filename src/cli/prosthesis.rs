@@ -77,6 +77,29 @@ pub fn run(a: &ProsthesisArgs) -> Result<i32, String> {
     Ok(0)
 }
 
+/// Step 8 of the demo: a transfemoral prosthesis (Hale 1990's shank) on the right leg
+/// of the default walker, its knee's flexion damping and its shank's mass designed so
+/// that its swing matches the sound leg's (docs/prosthesis.md).
+pub fn demo_step() -> Result<(), String> {
+    println!(
+        "\n8. Prosthesis design: which knee damping and shank mass make a prosthetic swing like the sound one?"
+    );
+    let mut req = ProsthesisRequest::new(Default::default(), "hale-1990-transfemoral");
+    req.free = vec![
+        "knee.flexion_damping_nms=0:2".into(),
+        "shank.mass_kg=0.5:5".into(),
+    ];
+    req.grid_per_param = 10;
+    let doc = run_prosthesis(&req, &|| {}).map_err(|e| e.flag_text())?;
+    for line in summary(&doc).lines() {
+        println!("   {line}");
+    }
+    println!(
+        "   (walkcycle prosthesis --prosthesis hale-1990-transfemoral --free knee.flexion_damping_nms=0:2,shank.mass_kg=0.5:5 --grid 10)"
+    );
+    Ok(())
+}
+
 /// The sound swing, the preset's and the best design's, as a table.
 pub fn summary(d: &ProsthesisDoc) -> String {
     let mut o = String::new();
