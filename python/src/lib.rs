@@ -417,44 +417,31 @@ fn request_json(
     })
 }
 
-/// One fit of many swings (batch files, JSON), the `free` parameters of the options
-/// shared: the document `walkcycle fit --joint --json` prints. Ctrl-C cancels it.
+/// Many swings at once (batch files, JSON): `kind` "fit", one fit with the options'
+/// `free` parameters shared (`walkcycle fit --joint --json`'s document), or "diagnose",
+/// a subject's swings diagnosed jointly, one stepwise path per leg (`walkcycle
+/// diagnose --stepwise --joint --json`'s). Ctrl-C cancels it.
 #[pyfunction]
-#[pyo3(signature = (files_json, model=None, options_json=None, trial=None))]
-fn joint_fit_json(
+#[pyo3(signature = (kind, files_json, model=None, options_json=None, trial=None))]
+fn joint_json(
     py: Python<'_>,
+    kind: &str,
     files_json: &str,
     model: Option<PyRef<'_, Model>>,
     options_json: Option<&str>,
     trial: Option<HashMap<String, String>>,
 ) -> PyResult<String> {
-    let files = batch_files(files_json)?;
-    let template = batch_template(model.as_deref(), options_json, trial, false)?;
-    let cancel = template.budget.cancel.clone();
-    detached(py, Some(cancel), move || {
-        let (_, doc) = run_joint_fit(&template, &files)?;
-        pretty(&doc)
-    })
-}
-
-/// Many swings of a subject diagnosed jointly (batch files, JSON), one stepwise path
-/// per leg: the document `walkcycle diagnose --stepwise --joint --json` prints. Ctrl-C
-/// cancels it.
-#[pyfunction]
-#[pyo3(signature = (files_json, model=None, options_json=None, trial=None))]
-fn joint_diagnosis_json(
-    py: Python<'_>,
-    files_json: &str,
-    model: Option<PyRef<'_, Model>>,
-    options_json: Option<&str>,
-    trial: Option<HashMap<String, String>>,
-) -> PyResult<String> {
+    let diagnosis = batch_kind(kind)? == BatchKind::Diagnose;
     let swings = batch_files(files_json)?;
-    let template = batch_template(model.as_deref(), options_json, trial, true)?;
+    let template = batch_template(model.as_deref(), options_json, trial, diagnosis)?;
     let cancel = template.budget.cancel.clone();
     detached(py, Some(cancel), move || {
-        let req = JointDiagnosisRequest { template, swings };
-        pretty(&run_joint_diagnosis(&req, &|| {})?)
+        if diagnosis {
+            let req = JointDiagnosisRequest { template, swings };
+            pretty(&run_joint_diagnosis(&req, &|| {})?)
+        } else {
+            pretty(&run_joint_fit(&template, &swings)?.1)
+        }
     })
 }
 
@@ -845,8 +832,7 @@ fn _walkcycle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(measurement_check, m)?)?;
     m.add_function(wrap_pyfunction!(swing_csv, m)?)?;
     m.add_function(wrap_pyfunction!(request_json, m)?)?;
-    m.add_function(wrap_pyfunction!(joint_fit_json, m)?)?;
-    m.add_function(wrap_pyfunction!(joint_diagnosis_json, m)?)?;
+    m.add_function(wrap_pyfunction!(joint_json, m)?)?;
     m.add_function(wrap_pyfunction!(muscles_json, m)?)?;
     m.add_function(wrap_pyfunction!(inverse_dynamics_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

@@ -663,7 +663,7 @@ def fit(data, free: Union[str, Iterable[str], None] = None,
                            accept_implausible, time_offset_s, max_seconds, thesis_erratum)
     if joint:
         files, topts = _joint_files(data, leg, swing)
-        return JointFitResult(_native.joint_fit_json(files, _native_model(model), options, topts))
+        return JointFitResult(_native.joint_json("fit", files, _native_model(model), options, topts))
     out = _run("fit", data, model, options, leg, swing)
     return out if isinstance(out, BatchResult) else FitResult(out)
 
@@ -721,7 +721,7 @@ def diagnose(data, stepwise: bool = False, *, model: Optional[Model] = None,
             raise OptionError("joint: a joint diagnosis is a stepwise one: give stepwise=True")
         files, topts = _joint_files(data, leg, swing)
         return JointDiagnosis(
-            _native.joint_diagnosis_json(files, _native_model(model), options, topts))
+            _native.joint_json("diagnose", files, _native_model(model), options, topts))
     out = _run("diagnose", data, model, options, leg, swing)
     return out if isinstance(out, BatchResult) else Diagnosis(out)
 

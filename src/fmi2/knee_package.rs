@@ -38,13 +38,9 @@ pub fn build_knee_fmu(
     platform: Platform,
     generation_date_and_time: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
-    let binary = format!(
-        "binaries/{}/{MODEL_IDENTIFIER}.{}",
-        platform.folder, platform.fmu_binary_ext
-    );
     archive(
         &model_description::generate(generation_date_and_time),
-        &binary,
+        &platform.binary(MODEL_IDENTIFIER),
         library,
         &documentation_html(),
     )

@@ -23,6 +23,16 @@ pub struct Platform {
     pub fmu_binary_ext: &'static str,
 }
 
+impl Platform {
+    /// Where an FMI 2.0 archive keeps the binary of `model_identifier`.
+    pub fn binary(&self, model_identifier: &str) -> String {
+        format!(
+            "binaries/{}/{model_identifier}.{}",
+            self.folder, self.fmu_binary_ext
+        )
+    }
+}
+
 /// The platform this packager was built for (the library is built for the same).
 pub fn host_platform() -> Option<Platform> {
     let (folder, cargo_library, fmu_binary_ext) =
@@ -81,13 +91,9 @@ pub fn build_fmu(
     platform: Platform,
     generation_date_and_time: &str,
 ) -> zip::result::ZipResult<Vec<u8>> {
-    let binary = format!(
-        "binaries/{}/{MODEL_IDENTIFIER}.{}",
-        platform.folder, platform.fmu_binary_ext
-    );
     archive(
         &model_description::generate(generation_date_and_time),
-        &binary,
+        &platform.binary(MODEL_IDENTIFIER),
         library,
         &documentation_html(),
     )
