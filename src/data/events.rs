@@ -106,7 +106,8 @@ pub enum EventError {
     NoForcePlates { path: String },
     #[error(
         "{path}: no foot strike or foot off on the force plates (no vertical force crosses \
-         {threshold_n} N for at least {min_contact_s} s)"
+         {threshold_n} N for at least {min_contact_s} s); use --events kinematics for events \
+         from the motion"
     )]
     NoPlateEvents {
         path: String,

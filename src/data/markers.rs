@@ -53,10 +53,14 @@ impl MarkerTrajectories {
             .map(|n| n.to_string())
             .collect();
         if !missing.is_empty() {
-            return Err(MarkerError::MissingMarkers {
-                missing,
-                available: self.labels.clone(),
-            });
+            // A label a file repeats (a marker set listed twice) is named once.
+            let mut available: Vec<String> = Vec::new();
+            for l in &self.labels {
+                if !available.contains(l) {
+                    available.push(l.clone());
+                }
+            }
+            return Err(MarkerError::MissingMarkers { missing, available });
         }
         Ok(names.iter().filter_map(|n| self.index(n)).collect())
     }
@@ -824,6 +828,12 @@ mod tests {
                 .unwrap_err()
                 .to_string(),
             "missing markers: LKNE, LANK; the file has: LASI, RASI"
+        );
+        // A file that lists a marker twice has it named once.
+        let twice = trajectories(&["LASI", "RKNE", "RKNE"]);
+        assert_eq!(
+            twice.require(&["LANK"]).unwrap_err().to_string(),
+            "missing marker: LANK; the file has: LASI, RKNE"
         );
     }
 
